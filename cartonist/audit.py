@@ -1,0 +1,187 @@
+"""The audit every design must pass: flat, closed and seam checks.
+
+``audit(pattern)`` returns an :class:`AuditReport`; ``report.ok`` is True when
+every check passes. The tolerance is relative: 1e-6 of the largest box
+dimension for lengths, its square for areas.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .box import FACES, face_corners, face_frame, face_size
+from .outline import is_simple
+from .pattern import Pattern, apply
+
+
+@dataclass(frozen=True)
+class Check:
+    name: str
+    ok: bool
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class AuditReport:
+    checks: tuple[Check, ...]
+
+    @property
+    def ok(self) -> bool:
+        return all(c.ok for c in self.checks)
+
+    @property
+    def failed(self) -> tuple[Check, ...]:
+        return tuple(c for c in self.checks if not c.ok)
+
+    def __str__(self) -> str:
+        return "\n".join(f"{'PASS' if c.ok else 'FAIL'}  {c.name}" + (f": {c.detail}" if c.detail else "") for c in self.checks)
+
+
+def _check(name: str, problems: list[str]) -> Check:
+    return Check(name, not problems, "; ".join(problems[:5]) + (f" (+{len(problems) - 5} more)" if len(problems) > 5 else ""))
+
+
+def check_design(pattern: Pattern) -> list[Check]:
+    probs = pattern.design.problems()
+    seams = [p for p in probs if p.startswith("seam") or "opening" in p]
+    other = [p for p in probs if p not in seams]
+    return [_check("design: parameters in range and constraints hold", other),
+            _check("seams: every sealing pair closed by exactly one mechanism, one opening at least", seams)]
+
+
+def check_flat(pattern: Pattern) -> list[Check]:
+    from .overlap import flat_overlaps
+
+    tol = pattern.tol
+    out = []
+    simple = [p.name for i, p in enumerate(pattern.panels) if not is_simple(pattern.panel_outline(i, 8), tol)]
+    ccw = [p.name for i, p in enumerate(pattern.panels) if pattern.panel_area(i) <= tol * tol]
+    out.append(_check("flat: panels are simple polygons", simple))
+    out.append(_check("flat: panels are counter-clockwise from the printed side", ccw))
+    overlaps = [f"{pattern.panels[i].name} & {pattern.panels[j].name} ({a:.3g} mm2)" for i, j, a in flat_overlaps(pattern)]
+    out.append(_check("flat: no two panels overlap (OCC)", overlaps))
+    out.append(_check("flat: Poisson layout is consistent",
+                      [] if pattern.layout_residual <= tol else [f"residual {pattern.layout_residual:.3g} mm"]))
+    # adjacency: parent and child share exactly their crease (plus slits on its line)
+    loops = [p.vertices for p in pattern.panels]
+    edge_sets = [{frozenset((lp[k], lp[(k + 1) % len(lp)])) for k in range(len(lp))} for lp in loops]
+    bad = []
+    v = pattern.vertices
+    for i, p in enumerate(pattern.panels):
+        if p.parent is None:
+            continue
+        a, b = p.crease
+        par = loops[p.parent]
+        own = loops[i]
+        if not any(par[k] == a and par[(k + 1) % len(par)] == b for k in range(len(par))):
+            bad.append(f"{p.name}: crease is not an edge of {pattern.panels[p.parent].name}")
+        if not any(own[k] == b and own[(k + 1) % len(own)] == a for k in range(len(own))):
+            bad.append(f"{p.name}: crease is not one of its own edges")
+    for i in range(len(loops)):
+        for j in range(i + 1, len(loops)):
+            common = edge_sets[i] & edge_sets[j]
+            if not common:
+                continue
+            pi, pj = pattern.panels[i], pattern.panels[j]
+            if pi.parent == j or pj.parent == i:
+                child = pi if pi.parent == j else pj
+                a, b = child.crease
+                d = v[b] - v[a]
+                d = d / np.hypot(*d)
+                for e in common:
+                    if e == frozenset(child.crease):
+                        continue
+                    for w in e:  # a slit must lie on the crease line
+                        off = v[w] - v[a]
+                        if abs(off[0] * d[1] - off[1] * d[0]) > tol:
+                            bad.append(f"{pi.name} & {pj.name} share an edge off their crease")
+            else:
+                bad.append(f"{pi.name} & {pj.name} share an edge but no crease")
+    out.append(_check("flat: adjacent panels share exactly their crease", bad))
+    return out
+
+
+def check_closed(pattern: Pattern) -> list[Check]:
+    from .geometry.occ import area as occ_area
+    from .geometry.occ import face_from_outline, uncovered_area
+
+    dims = pattern.dims
+    tol = pattern.tol
+    off_face, orient, rigid = [], [], []
+    per_face: dict[str, list[int]] = {f: [] for f in FACES}
+    all_pts = []
+    for i, p in enumerate(pattern.panels):
+        m = pattern.motions[i]
+        r = m[:3, :3]
+        if np.abs(r.T @ r - np.eye(3)).max() > 1e-9 or abs(np.linalg.det(r) - 1) > 1e-9:
+            rigid.append(p.name)
+        origin, u, w, n = face_frame(p.face, dims)
+        if np.abs(r[:, 2] - n).max() > 1e-9:
+            orient.append(p.name)
+        pts = apply(m, pattern.panel_outline(i, 16))
+        all_pts.append(pts)
+        rel = pts - origin
+        su, sv = face_size(p.face, dims)
+        s, t, h = rel @ u, rel @ w, rel @ n
+        if (np.abs(h).max() > tol or s.min() < -tol or t.min() < -tol or s.max() > su + tol or t.max() > sv + tol):
+            off_face.append(f"{p.name} (on {p.face})")
+        per_face[p.face].append(i)
+    out = [
+        _check("closed: panel motions are rigid", rigid),
+        _check("closed: every panel lies in its box face's rectangle", off_face),
+        _check("closed: printed side of every panel faces outward", orient),
+    ]
+    trunk_bad = []
+    for i, p in enumerate(pattern.panels):
+        if not p.is_trunk:
+            continue
+        got = apply(pattern.motions[i], pattern.panel_points(i))
+        want = face_corners(p.face, dims)
+        for c in want:
+            if np.linalg.norm(got - c, axis=1).min() > tol:
+                trunk_bad.append(p.name)
+                break
+        for g in got:
+            if not _on_rect(g, p.face, dims, tol):
+                trunk_bad.append(p.name)
+                break
+    out.append(_check("closed: each trunk face coincides with its box face", trunk_bad))
+    uncovered = []
+    for f in FACES:
+        origin, u, w, n = face_frame(f, dims)
+        su, sv = face_size(f, dims)
+        target = face_from_outline(np.array([(0, 0), (su, 0), (su, sv), (0, sv)], float), (0, 0, 0, 0))
+        faces = []
+        for i in per_face[f]:
+            pts3 = apply(pattern.motions[i], pattern.panel_points(i)) - origin
+            faces.append(face_from_outline(np.column_stack([pts3 @ u, pts3 @ w]), pattern.panels[i].bulges))
+        gap = uncovered_area(target, faces)
+        if gap > max(tol * tol, 1e-9 * dims.largest ** 2):
+            uncovered.append(f"{f}: {gap:.3g} mm2 uncovered of {occ_area(target):.6g}")
+    out.append(_check("closed: the panels on each face cover it completely", uncovered))
+    pts = np.vstack(all_pts)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    want = np.array(dims.as_tuple())
+    bbox = [] if (np.abs(lo).max() <= tol and np.abs(hi - want).max() <= tol) else [
+        f"folded bounding box {np.round(lo, 6).tolist()}..{np.round(hi, 6).tolist()}"]
+    out.append(_check(f"closed: folded bounding box is {dims} mm", bbox))
+    return out
+
+
+def _on_rect(p, face, dims, tol) -> bool:
+    origin, u, w, n = face_frame(face, dims)
+    su, sv = face_size(face, dims)
+    rel = p - origin
+    return abs(rel @ n) <= tol and -tol <= rel @ u <= su + tol and -tol <= rel @ w <= sv + tol
+
+
+def audit(pattern: Pattern) -> AuditReport:
+    """Run every check on ``pattern``.
+
+    >>> from cartonist import synthesize
+    >>> audit(synthesize((120, 80, 50), seed=1)).ok
+    True
+    """
+    return AuditReport(tuple(check_design(pattern) + check_flat(pattern) + check_closed(pattern)))

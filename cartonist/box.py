@@ -1,0 +1,210 @@
+"""The closed box: its six faces, their frames, corners and edges.
+
+The closed carton occupies ``[0, L] x [0, W] x [0, H]``: length along x,
+width along y, height along z, bottom at z = 0. Each face has a right-handed
+2D frame ``(u, v)`` whose cross product is the face's *outward* normal, so a
+face seen from outside has its corners counter-clockwise. Everything else in
+Cartonist names faces and edges through this module.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+#: The six box faces, in a fixed order used for indexing.
+FACES: tuple[str, ...] = ("bottom", "top", "front", "rear", "left", "right")
+
+#: Outward unit normal of each face (integer vectors).
+NORMALS: dict[str, tuple[int, int, int]] = {
+    "bottom": (0, 0, -1),
+    "top": (0, 0, 1),
+    "front": (0, -1, 0),
+    "rear": (0, 1, 0),
+    "left": (-1, 0, 0),
+    "right": (1, 0, 0),
+}
+
+OPPOSITE: dict[str, str] = {
+    "bottom": "top", "top": "bottom", "front": "rear",
+    "rear": "front", "left": "right", "right": "left",
+}
+
+# Face frames: (origin as coefficients of (L, W, H), u axis, v axis, size axes).
+# u x v is the outward normal. Sizes name which box dimension runs along u, v.
+_FRAMES: dict[str, tuple[tuple[int, int, int], tuple[int, int, int], tuple[int, int, int], tuple[int, int]]] = {
+    "bottom": ((0, 1, 0), (1, 0, 0), (0, -1, 0), (0, 1)),
+    "top": ((0, 0, 1), (1, 0, 0), (0, 1, 0), (0, 1)),
+    "front": ((0, 0, 0), (1, 0, 0), (0, 0, 1), (0, 2)),
+    "rear": ((1, 1, 0), (-1, 0, 0), (0, 0, 1), (0, 2)),
+    "left": ((0, 1, 0), (0, -1, 0), (0, 0, 1), (1, 2)),
+    "right": ((1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 2)),
+}
+
+#: The twelve box edges as unordered face pairs (faces that are adjacent).
+ADJACENT_PAIRS: tuple[tuple[str, str], ...] = tuple(
+    (a, b) for i, a in enumerate(FACES) for b in FACES[i + 1:] if OPPOSITE[a] != b
+)
+
+
+def neighbours(face: str) -> tuple[str, ...]:
+    """The four faces adjacent to ``face``, in :data:`FACES` order."""
+    return tuple(f for f in FACES if f != face and OPPOSITE[face] != f)
+
+
+class DimensionError(ValueError):
+    """Box dimensions that are not three finite positive numbers."""
+
+
+@dataclass(frozen=True)
+class Dims:
+    """Inside dimensions of the box in millimetres.
+
+    >>> Dims(120, 80, 50).as_tuple()
+    (120.0, 80.0, 50.0)
+    """
+
+    length: float
+    width: float
+    height: float
+
+    def __post_init__(self) -> None:
+        for name in ("length", "width", "height"):
+            raw = getattr(self, name)
+            if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+                raise DimensionError(f"{name} must be a number, got {raw!r}")
+            value = float(raw)
+            if not math.isfinite(value) or value <= 0:
+                raise DimensionError(f"{name} must be a finite positive number of mm, got {raw!r}")
+            if value > 1e6:
+                raise DimensionError(f"{name} of {value:g} mm is larger than 1 km; not a carton")
+            object.__setattr__(self, name, value)
+
+    def as_tuple(self) -> tuple[float, float, float]:
+        return (self.length, self.width, self.height)
+
+    @property
+    def largest(self) -> float:
+        return max(self.as_tuple())
+
+    def __str__(self) -> str:
+        return "x".join(f"{v:g}" for v in self.as_tuple())
+
+
+def parse_dims(text: str) -> Dims:
+    """Parse ``"120x80x50"`` (also ``X``, ``*`` or commas) into :class:`Dims`.
+
+    >>> parse_dims("120x80x50")
+    Dims(length=120.0, width=80.0, height=50.0)
+    >>> parse_dims("120x80")
+    Traceback (most recent call last):
+    ...
+    cartonist.box.DimensionError: box size must be LxWxH in mm, like 120x80x50; got '120x80'
+    """
+    parts = [p.strip() for p in str(text).lower().replace("*", "x").replace(",", "x").split("x")]
+    if len(parts) != 3 or any(not p for p in parts):
+        raise DimensionError(f"box size must be LxWxH in mm, like 120x80x50; got {text!r}")
+    values = []
+    for name, p in zip(("length", "width", "height"), parts):
+        try:
+            v = float(p)
+        except ValueError:
+            raise DimensionError(f"box size must be LxWxH in mm, like 120x80x50; got {text!r}") from None
+        if not math.isfinite(v) or v <= 0:
+            raise DimensionError(f"{name} must be a finite positive number of mm, got {p!r}")
+        values.append(v)
+    return Dims(*values)
+
+
+def face_size(face: str, dims: Dims) -> tuple[float, float]:
+    """Extent of ``face`` along its u and v axes."""
+    d = dims.as_tuple()
+    su, sv = _FRAMES[face][3]
+    return d[su], d[sv]
+
+
+def face_frame(face: str, dims: Dims) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Origin, u, v and outward normal of ``face`` in box coordinates."""
+    o, u, v, _ = _FRAMES[face]
+    origin = np.array(o, dtype=float) * np.array(dims.as_tuple())
+    return origin, np.array(u, float), np.array(v, float), np.array(NORMALS[face], float)
+
+
+def face_corners(face: str, dims: Dims) -> np.ndarray:
+    """The four 3D corners of ``face``, counter-clockwise seen from outside."""
+    origin, u, v, _ = face_frame(face, dims)
+    su, sv = face_size(face, dims)
+    return np.array([origin, origin + su * u, origin + su * u + sv * v, origin + sv * v])
+
+
+@lru_cache(maxsize=None)
+def _unit_edge_index(face: str, neighbour: str) -> int:
+    """Index i of the edge corners[i] -> corners[i+1] of ``face`` shared with ``neighbour``."""
+    if neighbour not in neighbours(face):
+        raise ValueError(f"{face} and {neighbour} are not adjacent faces")
+    unit = Dims(1.0, 2.0, 3.0)  # distinct sizes so the test is unambiguous
+    corners = face_corners(face, unit)
+    n = np.array(NORMALS[neighbour], float)
+    # The shared edge lies on the neighbour's plane: its corners have the extreme
+    # coordinate along the neighbour's normal.
+    proj = corners @ n
+    top = proj.max()
+    for i in range(4):
+        if abs(proj[i] - top) < 1e-9 and abs(proj[(i + 1) % 4] - top) < 1e-9:
+            return i
+    raise AssertionError("no shared edge found")  # pragma: no cover
+
+
+def edge_index(face: str, neighbour: str) -> int:
+    """Which edge of ``face`` (0..3, from corner i to i+1) borders ``neighbour``."""
+    return _unit_edge_index(face, neighbour)
+
+
+def edge_neighbour(face: str, index: int) -> str:
+    """The face across edge ``index`` of ``face``."""
+    for n in neighbours(face):
+        if edge_index(face, n) == index:
+            return n
+    raise ValueError(f"{face} has no edge {index}")  # pragma: no cover
+
+
+def edge_length(face: str, neighbour: str, dims: Dims) -> float:
+    su, sv = face_size(face, dims)
+    return su if edge_index(face, neighbour) % 2 == 0 else sv
+
+
+def edge_depth(face: str, neighbour: str, dims: Dims) -> float:
+    """Extent of ``face`` perpendicular to its edge with ``neighbour``."""
+    su, sv = face_size(face, dims)
+    return sv if edge_index(face, neighbour) % 2 == 0 else su
+
+
+def edge_end_faces(face: str, neighbour: str) -> tuple[str, str]:
+    """Faces at the two ends of the edge, in the hinge frame's order.
+
+    A panel hung on this edge uses a frame whose x axis runs from the edge's
+    *end* corner (in ``face``'s counter-clockwise order) to its start. The first
+    face returned is the third face at x = 0, the second the one at x = length.
+    """
+    unit = Dims(1.0, 2.0, 3.0)
+    corners = face_corners(face, unit)
+    i = edge_index(face, neighbour)
+    start, end = corners[i], corners[(i + 1) % 4]
+    out = []
+    for point in (end, start):
+        for f in FACES:
+            if f in (face, neighbour):
+                continue
+            if _on_face(point, f, unit):
+                out.append(f)
+                break
+    return out[0], out[1]
+
+
+def _on_face(point: np.ndarray, face: str, dims: Dims) -> bool:
+    origin, _, _, n = face_frame(face, dims)
+    corners = face_corners(face, dims)
+    return abs((point - corners[0]) @ n) < 1e-9

@@ -1,0 +1,150 @@
+"""FOLD 1.2 export: crease pattern plus the closed carton as a folded frame.
+
+Arcs are written as chains of short chords (FOLD edges are straight). Creases
+are mountain folds seen from the printed side (faces are counter-clockwise,
+normal +z = printed side, and every panel folds away from it), so their
+``edges_foldAngle`` is -90 in the closed state. Slits are ``C`` edges.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from .. import __version__
+from ..outline import arc_points
+from ..pattern import Pattern, apply
+
+ARC_CHORDS = 8
+DECIMALS = 6
+
+
+def fold_dict(pattern: Pattern) -> dict:
+    """The FOLD object (plain lists and numbers)."""
+    v = pattern.vertices
+    coords: list[np.ndarray] = [p for p in v]
+    owner: list[set[int]] = [set() for _ in v]
+    arc_cache: dict[tuple[int, int], list[int]] = {}
+    faces = []
+    for i, p in enumerate(pattern.panels):
+        ids = []
+        n = len(p.vertices)
+        for k in range(n):
+            a, b = p.vertices[k], p.vertices[(k + 1) % n]
+            ids.append(a)
+            if p.bulges[k]:
+                if (b, a) in arc_cache:
+                    mid = arc_cache[(b, a)][::-1]
+                else:
+                    mid = []
+                    for q in arc_points(v[a], v[b], p.bulges[k], ARC_CHORDS):
+                        mid.append(len(coords))
+                        coords.append(q)
+                        owner.append(set())
+                    arc_cache[(a, b)] = mid
+                ids.extend(mid)
+        faces.append(ids)
+    coords_arr = np.array(coords)
+    # folded positions per face; split vertices whose faces disagree
+    tol = pattern.tol
+    folded: dict[int, list[tuple[np.ndarray, list[int]]]] = {}
+    for fi, ids in enumerate(faces):
+        pts3 = apply(pattern.motions[fi], coords_arr[ids])
+        for slot, (vi, q) in enumerate(zip(ids, pts3)):
+            groups = folded.setdefault(vi, [])
+            for g in groups:
+                if np.linalg.norm(g[0] - q) <= tol:
+                    g[1].append((fi, slot))
+                    break
+            else:
+                groups.append((q, [(fi, slot)]))
+    flat_out = [c for c in coords_arr]
+    folded_out: list[np.ndarray] = [None] * len(flat_out)  # type: ignore[list-item]
+    for vi, groups in folded.items():
+        folded_out[vi] = groups[0][0]
+        for q, members in groups[1:]:
+            new = len(flat_out)
+            flat_out.append(coords_arr[vi])
+            folded_out.append(q)
+            for fi, slot in members:
+                faces[fi][slot] = new
+    # edges from faces
+    edge_index: dict[frozenset, int] = {}
+    edges, assign, angle, edge_faces = [], [], [], []
+    crease_of = {frozenset(p.crease): p for p in pattern.panels if p.crease is not None}
+    for fi, ids in enumerate(faces):
+        n = len(ids)
+        for k in range(n):
+            a, b = ids[k], ids[(k + 1) % n]
+            key = frozenset((a, b))
+            if key in edge_index:
+                edge_faces[edge_index[key]].append(fi)
+                continue
+            edge_index[key] = len(edges)
+            edges.append([a, b])
+            edge_faces.append([fi])
+    for e, (a, b) in enumerate(edges):
+        key = frozenset((a, b))
+        if len(edge_faces[e]) == 1:
+            assign.append("B")
+            angle.append(0)
+        elif key in crease_of:
+            assign.append("M")
+            angle.append(-crease_of[key].fold_angle)
+        else:
+            assign.append("C")
+            angle.append(0)
+
+    def r(x):
+        return [round(float(c), DECIMALS) + 0.0 for c in x]
+
+    return {
+        "file_spec": 1.2,
+        "file_creator": f"Cartonist {__version__}",
+        "file_classes": ["singleModel"],
+        "file_title": f"Carton {pattern.dims} mm, net {pattern.design.net}",
+        "frame_title": "flat pattern, printed side up",
+        "frame_classes": ["creasePattern"],
+        "frame_attributes": ["2D"],
+        "frame_unit": "mm",
+        "vertices_coords": [r(c) for c in flat_out],
+        "edges_vertices": edges,
+        "edges_assignment": assign,
+        "edges_foldAngle": angle,
+        "faces_vertices": faces,
+        "faces_cartonist:panel": [p.role for p in pattern.panels],
+        "faces_cartonist:name": [p.name for p in pattern.panels],
+        "faces_cartonist:boxFace": [p.face for p in pattern.panels],
+        "file_frames": [{
+            "frame_title": "closed carton",
+            "frame_classes": ["foldedForm"],
+            "frame_attributes": ["3D"],
+            "frame_parent": 0,
+            "frame_inherit": True,
+            "vertices_coords": [r(c) for c in folded_out],
+        }],
+    }
+
+
+def _dump(obj: dict) -> str:
+    lines = ["{"]
+    items = list(obj.items())
+    for k, (key, value) in enumerate(items):
+        comma = "," if k < len(items) - 1 else ""
+        if key == "file_frames":
+            inner = ",\n".join("    " + json.dumps(fr, separators=(",", ":")) for fr in value)
+            lines.append(f'  {json.dumps(key)}: [\n{inner}\n  ]{comma}')
+        else:
+            lines.append(f"  {json.dumps(key)}: {json.dumps(value, separators=(',', ':'))}{comma}")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def fold_text(pattern: Pattern) -> str:
+    return _dump(fold_dict(pattern))
+
+
+def fold_bytes(pattern: Pattern) -> bytes:
+    """The FOLD 1.2 file, UTF-8 encoded."""
+    return fold_text(pattern).encode("utf-8")

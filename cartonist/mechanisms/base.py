@@ -1,0 +1,195 @@
+"""What every carton mechanism declares: parameters, ranges, constraints, panels.
+
+A mechanism is bound to a *site* (the box face it belongs to, one of its
+edges and the box dimensions). From the site it derives the ranges of its
+parameters and its constraints ``C_i(x) >= 0``; from a parameter dict it
+builds its panels, each an :class:`~cartonist.outline.Outline` in the local
+frame of the trunk edge it hangs on:
+
+* x runs along the host edge, from 0 to the edge length; the frame's origin is
+  the edge's *end* corner in the host face's counter-clockwise order, so a
+  counter-clockwise outline in this frame stays counter-clockwise in the flat;
+* y points away from the host face (into the panel).
+
+The points of an outline that lie on y = 0 are its base on the host edge; the
+part of the base inside ``PanelSpec.hinge`` is the crease, the rest (if any) is
+a slit cut along the crease line.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar, Mapping
+
+import numpy as np
+
+from ..box import Dims
+from ..outline import Outline
+
+
+#: Smallest flap, tab or tooth (mm) a cutting table or die handles; panels
+#: below it are not drawn, so very small boxes have no valid pattern.
+MIN_FEATURE = 1.0
+
+
+class ConstraintError(ValueError):
+    """Mechanism parameters outside their ranges or constraints."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """One shape parameter of a mechanism."""
+
+    name: str
+    symbol: str  # the paper's symbol (x0, x1, ...) or "" when the paper has none
+    doc: str
+
+
+@dataclass(frozen=True)
+class Site:
+    """Where a mechanism sits: ``face`` and its edge towards ``edge``."""
+
+    face: str
+    edge: str
+    dims: Dims
+
+
+@dataclass(frozen=True)
+class PanelSpec:
+    """A panel of a mechanism, in the local frame of its host edge.
+
+    Attributes:
+        role: panel kind, written to FOLD as ``faces_cartonist:panel``.
+        host: ``(face, neighbour)``, the trunk edge it hangs on.
+        lands_on: the box face the panel lies on when the carton is closed.
+        outline: counter-clockwise outline in the host-edge frame.
+        hinge: the x interval of the crease along the host edge.
+        fold_angle: dihedral fold of the crease in degrees (90: square).
+    """
+
+    role: str
+    host: tuple[str, str]
+    lands_on: str
+    outline: Outline
+    hinge: tuple[float, float]
+    fold_angle: float = 90.0
+
+
+class Mechanism(ABC):
+    """Base class of the mechanisms; subclasses live one per module."""
+
+    #: identifier used in design.json
+    type: ClassVar[str]
+    #: True for opening mechanisms (tuck-and-tongue, 123-lock)
+    opening: ClassVar[bool] = False
+    #: declared parameters, in order
+    PARAMS: ClassVar[tuple[Param, ...]]
+    #: how many times :meth:`sample` redraws before giving up
+    MAX_DRAWS: ClassVar[int] = 2000
+
+    def __init__(self, site: Site) -> None:
+        self.site = site
+
+    # -- declarations -------------------------------------------------
+    @abstractmethod
+    def ranges(self) -> dict[str, tuple[float, float]]:
+        """Closed range ``(lo, hi)`` of every parameter at this site."""
+
+    @abstractmethod
+    def constraints(self, p: Mapping[str, float]) -> dict[str, float]:
+        """Constraint values ``C_i(x)``; each must be ``>= 0``."""
+
+    @abstractmethod
+    def panels(self, p: Mapping[str, float]) -> tuple[PanelSpec, ...]:
+        """The mechanism's panels for parameters ``p`` (assumed valid)."""
+
+    @abstractmethod
+    def seams(self) -> tuple[frozenset[str], ...]:
+        """The sealing pairs (as face pairs) this mechanism closes."""
+
+    def deleted_faces(self) -> tuple[str, ...]:
+        """Trunk faces this mechanism replaces (the 123-lock's face)."""
+        return ()
+
+    # -- sampling and checking ------------------------------------------
+    def draw(self, rng: np.random.Generator) -> dict[str, float]:
+        """One draw of every parameter, uniform in its range."""
+        return {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in self.ranges().items()}
+
+    def sample(self, rng: np.random.Generator) -> dict[str, float]:
+        """Parameters drawn in range and redrawn until the constraints hold.
+
+        Raises:
+            ConstraintError: when no valid draw is found in ``MAX_DRAWS``.
+        """
+        tol = 1e-9 * self.site.dims.largest
+        empty = [k for k, (lo, hi) in self.ranges().items() if lo > hi + tol]
+        if empty:
+            raise ConstraintError(f"{self.type} on {self.site.face}/{self.site.edge}: "
+                                  f"no room for {', '.join(empty)} (features below {MIN_FEATURE} mm)")
+        for _ in range(self.MAX_DRAWS):
+            p = self.draw(rng)
+            if not self.violations(p):
+                return p
+        raise ConstraintError(f"{self.type} on {self.site.face}/{self.site.edge}: no valid parameters found")
+
+    def violations(self, p: Mapping[str, float]) -> list[str]:
+        """Human-readable list of what is wrong with ``p`` (empty if valid)."""
+        names = [q.name for q in self.PARAMS]
+        if set(p) != set(names):
+            missing = sorted(set(names) - set(p))
+            extra = sorted(set(p) - set(names))
+            return [f"{self.type}: parameters must be exactly {names}" + (f"; missing {missing}" if missing else "") + (f"; unknown {extra}" if extra else "")]
+        out = []
+        tol = 1e-9 * self.site.dims.largest
+        for k, v in p.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                out.append(f"{self.type}.{k} must be a finite number, got {v!r}")
+        if out:
+            return out
+        for k, (lo, hi) in self.ranges().items():
+            if not (lo - tol <= p[k] <= hi + tol):
+                out.append(f"{self.type}.{k} = {p[k]:g} is outside [{lo:g}, {hi:g}]")
+        for name, value in self.constraints(p).items():
+            if value < -tol:
+                out.append(f"{self.type}: constraint {name} violated ({value:g} < 0)")
+        return out
+
+    def validate(self, p: Mapping[str, float]) -> None:
+        bad = self.violations(p)
+        if bad:
+            raise ConstraintError("; ".join(bad))
+
+    def sketches(self, p: Mapping[str, float]) -> dict[str, object]:
+        """The panels as build123d faces in their local host-edge frames."""
+        from ..geometry.b3d import outline_face
+
+        return {f"{s.role}@{s.host[0]}/{s.host[1]}": outline_face(s.outline) for s in self.panels(p)}
+
+
+def mirror_x(outline: Outline, length: float) -> Outline:
+    """Mirror an outline about x = length / 2, keeping it counter-clockwise."""
+    pts = [(length - x, y) for x, y in outline.points]
+    n = len(pts)
+    # reversing the order keeps the orientation; edge i (i -> i+1) becomes the
+    # edge between the mirrored points in reverse, with the same bulge.
+    rev_pts = [pts[(-i) % n] for i in range(n)]
+    rev_bulges = [outline.bulges[(-i - 1) % n] for i in range(n)]
+    return Outline(tuple(rev_pts), tuple(rev_bulges))
+
+
+def clean(points, bulges, tol: float) -> Outline:
+    """Drop consecutive duplicate points (and the zero-length edges between)."""
+    pts, bls = [], []
+    for pt, b in zip(points, bulges):
+        if pts and math.dist(pts[-1], pt) <= tol:
+            bls[-1] = b  # the zero-length edge goes; the next edge keeps its bulge
+            continue
+        pts.append(pt)
+        bls.append(b)
+    while len(pts) > 1 and math.dist(pts[0], pts[-1]) <= tol:
+        pts.pop()
+        bls.pop()
+    return Outline(tuple(pts), tuple(bls))

@@ -1,0 +1,210 @@
+"""Tuck-and-tongue: a lid with a tuck, two dust flaps and an optional tongue.
+
+The site is the lid face (a trunk face with exactly one crease, its hinge) and
+the edge opposite that hinge, where the tuck hangs. With the hinge wall P, the
+tuck-side wall O and the two side walls S1, S2, the panels are:
+
+* **tuck** on the lid's edge towards O; it lands on the inside of O. Its
+  corners are rounded and a short slit on each side of its crease lets it
+  lock behind the dust-flap shoulders;
+* two **dust flaps** on the side walls' edges towards the lid; they land under
+  the lid. On the tuck side each has a straight shoulder, a 45 degree chamfer
+  and a 15 degree taper; on the hinge side a 20 degree taper;
+* **tongue** (absent when x4 = 0) on O's edge towards the lid: a rounded lock
+  flap that folds over the closed lid.
+
+Paper, Appendix (Fig. A.18), with d0 the lid width (tuck edge), d1 the lid
+depth and d2 the height of wall O; this module's reading of the seven
+parameters, each within the paper's range:
+
+==========  ======  ===========================================  ===========
+name        symbol  meaning                                      paper range
+==========  ======  ===========================================  ===========
+tuck_width  x0      width of the tuck                            [0, d0]
+tuck_depth  x1      depth of the tuck down wall O                [0, d2]
+dust_length x2      length of each dust flap's crease            [0, d1]
+dust_depth  x3      reach of each dust flap under the lid        [0, d0]
+tongue_width x4     width of the tongue (0: plain tuck end)      [0, d0]
+tongue_depth x5     reach of the tongue over the lid             [0, d1]
+tongue_radius x6    corner radius of the tongue                  [0, d2]
+==========  ======  ===========================================  ===========
+
+with x5 = x6 = 0 when x4 = 0. Extra constraints (documented equivalents of the
+missing figure): the dust flaps clear each other (x3 < d0 / 2), the tuck is no
+deeper than the lid (so it swings in under it), the tongue's radius fits it,
+and each dust flap keeps a free tip edge.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping
+
+from ..box import OPPOSITE, edge_depth, edge_end_faces, edge_length, neighbours
+from ..outline import QUARTER_BULGE, Outline
+from .base import MIN_FEATURE, Mechanism, PanelSpec, Param, clean, mirror_x
+
+FRONT_TAPER = math.tan(math.radians(15.0))
+REAR_TAPER = math.tan(math.radians(20.0))
+
+
+class TuckAndTongue(Mechanism):
+    """Tuck-and-tongue on lid ``site.face``; the tuck hangs towards ``site.edge``."""
+
+    type = "tuck_and_tongue"
+    opening = True
+    PARAMS = (
+        Param("tuck_width", "x0", "width of the tuck (mm)"),
+        Param("tuck_depth", "x1", "depth of the tuck (mm)"),
+        Param("dust_length", "x2", "crease length of each dust flap (mm)"),
+        Param("dust_depth", "x3", "reach of each dust flap under the lid (mm)"),
+        Param("tongue_width", "x4", "width of the tongue; 0 for a plain tuck end (mm)"),
+        Param("tongue_depth", "x5", "reach of the tongue over the lid (mm)"),
+        Param("tongue_radius", "x6", "corner radius of the tongue (mm)"),
+    )
+
+    # -- site geometry ---------------------------------------------------
+    @property
+    def lid(self) -> str:
+        return self.site.face
+
+    @property
+    def tuck_wall(self) -> str:
+        return self.site.edge
+
+    @property
+    def hinge_wall(self) -> str:
+        return OPPOSITE[self.site.edge]
+
+    @property
+    def side_walls(self) -> tuple[str, str]:
+        s = [f for f in neighbours(self.lid) if f not in (self.tuck_wall, self.hinge_wall)]
+        return s[0], s[1]
+
+    @property
+    def d0(self) -> float:
+        return edge_length(self.lid, self.tuck_wall, self.site.dims)
+
+    @property
+    def d1(self) -> float:
+        return edge_depth(self.lid, self.tuck_wall, self.site.dims)
+
+    @property
+    def d2(self) -> float:
+        return edge_depth(self.tuck_wall, self.lid, self.site.dims)
+
+    # -- derived details -------------------------------------------------
+    def _clearance(self, p) -> float:
+        return (self.d0 - p["tuck_width"]) / 2
+
+    def _shoulder(self, p) -> float:
+        return min(6.35, 0.25 * p["dust_depth"])
+
+    def _chamfer(self, p) -> float:
+        return min(3.0, 0.1 * p["dust_depth"])
+
+    def _slit(self, p) -> float:
+        """Distance from the lid's side edge to where the tuck's crease starts."""
+        c = self._clearance(p)
+        return max(c, min(self._shoulder(p) + 2.0, 0.15 * self.d0))
+
+    def _tuck_radius(self, p) -> float:
+        return min(0.4 * p["tuck_depth"], 5.0, 0.25 * p["tuck_width"])
+
+    def _relief(self, p) -> float:
+        return (self.d1 - p["dust_length"]) / 2
+
+    # -- declarations ----------------------------------------------------
+    def ranges(self) -> dict[str, tuple[float, float]]:
+        d0, d1, d2 = self.d0, self.d1, self.d2
+        m = min(d1, d2)
+        return {
+            "tuck_width": (d0 - 2 * min(3.0, 0.1 * d0), d0 - 2 * min(0.5, 0.02 * d0)),
+            "tuck_depth": (max(MIN_FEATURE, min(10.0, 0.25 * m)), min(0.8 * m, 40.0)),
+            "dust_length": (0.5 * d1, d1 - 2 * min(1.5, 0.05 * d1)),
+            "dust_depth": (max(MIN_FEATURE, min(8.0, 0.2 * d0)), 0.5 * d0 - min(1.0, 0.02 * d0)),
+            "tongue_width": (0.0, 0.7 * d0),
+            "tongue_depth": (0.0, 0.5 * d1),
+            "tongue_radius": (0.0, min(0.35 * d0, 0.5 * d1, d2)),
+        }
+
+    def draw(self, rng):
+        p = super().draw(rng)
+        if rng.random() < 0.5:  # "sometimes a tongue": a plain tuck end otherwise
+            p["tongue_width"] = p["tongue_depth"] = p["tongue_radius"] = 0.0
+        else:
+            lo = 0.2 * self.d0
+            p["tongue_width"] = float(lo + (p["tongue_width"] / (0.7 * self.d0)) * (0.7 * self.d0 - lo))
+        return p
+
+    def constraints(self, p: Mapping[str, float]) -> dict[str, float]:
+        d0, d1 = self.d0, self.d1
+        x3 = p["dust_depth"]
+        sh, ch = self._shoulder(p), self._chamfer(p)
+        r = self._relief(p)
+        front = r + ch + (x3 - sh - ch) * FRONT_TAPER
+        rear = r + x3 * REAR_TAPER
+        has_tongue = p["tongue_width"] > 0
+        out = {
+            "dust flaps clear each other": 0.5 * d0 - x3 - 1e-3 * d0,
+            "tuck no deeper than the lid": d1 - p["tuck_depth"],
+            "dust flap keeps a tip": (d1 - front - rear) - 0.1 * d1,
+            "tuck crease longer than half the lid": (d0 - 2 * self._slit(p)) - 0.5 * d0,
+        }
+        if has_tongue:
+            out["tongue wide enough"] = p["tongue_width"] - 0.2 * d0
+            out["tongue deep enough"] = p["tongue_depth"] - max(MIN_FEATURE, min(3.0, 0.1 * d1))
+            out["tongue radius fits width"] = 0.45 * p["tongue_width"] - p["tongue_radius"]
+            out["tongue radius fits depth"] = 0.9 * p["tongue_depth"] - p["tongue_radius"]
+        else:
+            out["x5 = 0 if x4 = 0"] = -abs(p["tongue_depth"])
+            out["x6 = 0 if x4 = 0"] = -abs(p["tongue_radius"])
+        return out
+
+    def seams(self) -> tuple[frozenset[str], ...]:
+        return tuple(frozenset((self.lid, w)) for w in (self.tuck_wall, *self.side_walls))
+
+    def panels(self, p: Mapping[str, float]) -> tuple[PanelSpec, ...]:
+        d0, d1 = self.d0, self.d1
+        tol = 1e-9 * self.site.dims.largest
+        out = []
+        # tuck: on the lid's edge towards the tuck wall, local x in [0, d0]
+        c = self._clearance(p)
+        s = self._slit(p)
+        t = p["tuck_depth"]
+        rt = self._tuck_radius(p)
+        tuck = clean(
+            [(c, 0.0), (s, 0.0), (d0 - s, 0.0), (d0 - c, 0.0), (d0 - c, t - rt),
+             (d0 - c - rt, t), (c + rt, t), (c, t - rt)],
+            [0.0, 0.0, 0.0, 0.0, QUARTER_BULGE if rt > 0 else 0.0, 0.0, QUARTER_BULGE if rt > 0 else 0.0, 0.0],
+            tol,
+        )
+        out.append(PanelSpec("tuck", (self.lid, self.tuck_wall), self.tuck_wall, tuck, (s, d0 - s)))
+        # dust flaps: on each side wall's edge towards the lid, local x in [0, d1]
+        x3 = p["dust_depth"]
+        sh, ch = self._shoulder(p), self._chamfer(p)
+        r = self._relief(p)
+        tip_front = r + ch + (x3 - sh - ch) * FRONT_TAPER
+        tip_rear = d1 - r - x3 * REAR_TAPER
+        # canonical form: the tuck side at x = 0
+        flap = Outline(
+            ((r, 0.0), (d1 - r, 0.0), (tip_rear, x3), (tip_front, x3), (r + ch, sh + ch), (r, sh))
+        )
+        for wall in self.side_walls:
+            x0_face, _ = edge_end_faces(wall, self.lid)
+            local = flap if x0_face == self.tuck_wall else mirror_x(flap, d1)
+            out.append(PanelSpec("dust_flap", (wall, self.lid), self.lid, local, (r, d1 - r)))
+        # tongue: on the tuck wall's edge towards the lid, over the closed lid
+        w = p["tongue_width"]
+        if w > 0:
+            m = (d0 - w) / 2
+            dt = p["tongue_depth"]
+            rr = p["tongue_radius"]
+            b = QUARTER_BULGE if rr > 0 else 0.0
+            tongue = clean(
+                [(m, 0.0), (m + w, 0.0), (m + w, dt - rr), (m + w - rr, dt), (m + rr, dt), (m, dt - rr)],
+                [0.0, 0.0, b, 0.0, b, 0.0],
+                tol,
+            )
+            out.append(PanelSpec("tongue", (self.tuck_wall, self.lid), self.lid, tongue, (m, m + w)))
+        return tuple(out)
