@@ -1,4 +1,4 @@
-"""The audit every design must pass: flat, closed and seam checks.
+"""The audit every design must pass: design, flat, closed and folding checks.
 
 ``audit(pattern)`` returns an :class:`AuditReport`; ``report.ok`` is True when
 every check passes. The tolerance is relative: 1e-6 of the largest box
@@ -177,6 +177,18 @@ def _on_rect(p, face, dims, tol) -> bool:
     return abs(rel @ n) <= tol and -tol <= rel @ u <= su + tol and -tol <= rel @ w <= sv + tol
 
 
+def check_folding(pattern: Pattern) -> list[Check]:
+    """The folding sequence is collision-free and puts every panel where it works."""
+    from .folding import find_collision, folding_sequence, misplaced_panels
+
+    seq = folding_sequence(pattern)
+    hit = find_collision(seq)
+    return [
+        _check("folding: no two panels pass through each other", [str(hit)] if hit else []),
+        _check("folding: tucks and dust flaps end inside, tongues outside", misplaced_panels(seq)),
+    ]
+
+
 def audit(pattern: Pattern) -> AuditReport:
     """Run every check on ``pattern``.
 
@@ -184,4 +196,4 @@ def audit(pattern: Pattern) -> AuditReport:
     >>> audit(synthesize((120, 80, 50), seed=1)).ok
     True
     """
-    return AuditReport(tuple(check_design(pattern) + check_flat(pattern) + check_closed(pattern)))
+    return AuditReport(tuple(check_design(pattern) + check_flat(pattern) + check_closed(pattern) + check_folding(pattern)))

@@ -44,6 +44,8 @@ class Panel:
         parent: index of the panel it hangs on (None for the root).
         crease: ``(a, b)`` vertex indices of the crease, in the parent's order.
         fold_angle: dihedral fold of the crease when closed, in degrees.
+        side: ``"inside"``/``"outside"`` when the panel must end on that side of
+            its face (see :class:`~cartonist.mechanisms.PanelSpec`).
     """
 
     name: str
@@ -55,6 +57,7 @@ class Panel:
     parent: int | None
     crease: tuple[int, int] | None
     fold_angle: float
+    side: str | None = None
 
     @property
     def is_trunk(self) -> bool:
@@ -99,8 +102,16 @@ class Pattern:
         return float(sum(self.panel_area(i) for i in range(len(self.panels))))
 
     def panel_outline(self, i: int, per_arc: int = 8) -> np.ndarray:
-        """Flat outline points of panel ``i`` with arcs sampled."""
-        return sample_outline(self.panel_points(i), np.array(self.panels[i].bulges), per_arc)
+        """Flat outline points of panel ``i`` with arcs sampled (read-only, cached)."""
+        key = (i, per_arc)
+        cache = self._outline_cache
+        if key not in cache:
+            cache[key] = _frozen(sample_outline(self.panel_points(i), np.array(self.panels[i].bulges), per_arc))
+        return cache[key]
+
+    @cached_property
+    def _outline_cache(self) -> dict:
+        return {}
 
     @cached_property
     def bounds(self) -> tuple[float, float, float, float]:
@@ -390,7 +401,7 @@ def _build(design: Design) -> Pattern:
             name = f"{name}_{counts[name]}"
         par = index_of[host]
         mot = motions[par] @ hinge_rotation(xy[crease[0]], xy[crease[1]], spec.fold_angle)
-        panels.append(Panel(name, spec.role, spec.lands_on, mi, ids, spec.outline.bulges, par, crease, spec.fold_angle))
+        panels.append(Panel(name, spec.role, spec.lands_on, mi, ids, spec.outline.bulges, par, crease, spec.fold_angle, spec.side))
         motions.append(mot)
     # the host faces' loops must include the inserted base points: done in step 4
     return Pattern(design, _frozen(xy), tuple(panels), tuple(_frozen(mm) for mm in motions), residual)

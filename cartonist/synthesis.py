@@ -12,7 +12,8 @@
    and a random neighbour the front);
 5. :func:`update_shape_parameters` draws each mechanism's parameters in range
    until its constraints hold, lays the pattern out by the Poisson solve and
-   rejects it when OCC finds overlapping flat panels.
+   rejects it when OCC finds overlapping flat panels, or (beyond the paper)
+   when its folding sequence makes panels pass through each other.
 
 :func:`synthesize` runs them with a seeded generator and retries a bounded
 number of times.
@@ -155,6 +156,7 @@ def update_shape_parameters(draft: Draft, dims: Dims, rng: np.random.Generator, 
     Raises:
         Rejected: when the laid-out pattern overlaps itself (or no parameters fit).
     """
+    from .folding import find_collision, folding_sequence, misplaced_panels
     from .overlap import flat_overlaps
 
     specs = []
@@ -172,6 +174,13 @@ def update_shape_parameters(draft: Draft, dims: Dims, rng: np.random.Generator, 
     if bad:
         i, j, a = bad[0]
         raise Rejected(f"flat panels {pattern.panels[i].name} and {pattern.panels[j].name} overlap by {a:.3g} mm^2")
+    seq = folding_sequence(pattern)
+    hit = find_collision(seq)
+    if hit:
+        raise Rejected(f"collision while folding: {hit}")
+    wrong = misplaced_panels(seq)
+    if wrong:
+        raise Rejected("folding puts " + "; ".join(wrong))
     return pattern
 
 

@@ -67,6 +67,9 @@ class PanelSpec:
         outline: counter-clockwise outline in the host-edge frame.
         hinge: the x interval of the crease along the host edge.
         fold_angle: dihedral fold of the crease in degrees (90: square).
+        side: ``"inside"`` or ``"outside"`` when the panel only works on that
+            side of the face it lands on (a tuck inside its wall, a tongue over
+            its lid), else None.
     """
 
     role: str
@@ -75,6 +78,7 @@ class PanelSpec:
     outline: Outline
     hinge: tuple[float, float]
     fold_angle: float = 90.0
+    side: str | None = None
 
 
 class Mechanism(ABC):
@@ -91,6 +95,12 @@ class Mechanism(ABC):
 
     def __init__(self, site: Site) -> None:
         self.site = site
+        self._range_cache: dict[str, tuple[float, float]] | None = None
+
+    def _ranges(self) -> dict[str, tuple[float, float]]:
+        if self._range_cache is None:
+            self._range_cache = self.ranges()
+        return self._range_cache
 
     # -- declarations -------------------------------------------------
     @abstractmethod
@@ -116,7 +126,10 @@ class Mechanism(ABC):
     # -- sampling and checking ------------------------------------------
     def draw(self, rng: np.random.Generator) -> dict[str, float]:
         """One draw of every parameter, uniform in its range."""
-        return {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in self.ranges().items()}
+        r = self._ranges()
+        lo = np.array([v[0] for v in r.values()])
+        hi = np.array([v[1] for v in r.values()])
+        return dict(zip(r, (lo + (hi - lo) * rng.random(len(lo))).tolist()))
 
     def sample(self, rng: np.random.Generator) -> dict[str, float]:
         """Parameters drawn in range and redrawn until the constraints hold.
@@ -125,15 +138,19 @@ class Mechanism(ABC):
             ConstraintError: when no valid draw is found in ``MAX_DRAWS``.
         """
         tol = 1e-9 * self.site.dims.largest
-        empty = [k for k, (lo, hi) in self.ranges().items() if lo > hi + tol]
+        empty = [k for k, (lo, hi) in self._ranges().items() if lo > hi + tol]
         if empty:
             raise ConstraintError(f"{self.type} on {self.site.face}/{self.site.edge}: "
                                   f"no room for {', '.join(empty)} (features below {MIN_FEATURE} mm)")
         for _ in range(self.MAX_DRAWS):
             p = self.draw(rng)
-            if not self.violations(p):
+            if self._valid(p, tol):
                 return p
         raise ConstraintError(f"{self.type} on {self.site.face}/{self.site.edge}: no valid parameters found")
+
+    def _valid(self, p: Mapping[str, float], tol: float) -> bool:
+        """Fast check for freshly drawn parameters (already in range)."""
+        return all(v >= -tol for v in self.constraints(p).values())
 
     def violations(self, p: Mapping[str, float]) -> list[str]:
         """Human-readable list of what is wrong with ``p`` (empty if valid)."""
@@ -149,7 +166,7 @@ class Mechanism(ABC):
                 out.append(f"{self.type}.{k} must be a finite number, got {v!r}")
         if out:
             return out
-        for k, (lo, hi) in self.ranges().items():
+        for k, (lo, hi) in self._ranges().items():
             if not (lo - tol <= p[k] <= hi + tol):
                 out.append(f"{self.type}.{k} = {p[k]:g} is outside [{lo:g}, {hi:g}]")
         for name, value in self.constraints(p).items():

@@ -16,6 +16,7 @@ folding (15 degrees is the common trade value).
 from __future__ import annotations
 
 import math
+from functools import cached_property
 from typing import Mapping
 
 from ..box import edge_depth, edge_length
@@ -36,11 +37,11 @@ class GlueTab(Mechanism):
         Param("length", "x1", "length of the tab's free edge (mm)"),
     )
 
-    @property
+    @cached_property
     def seam_length(self) -> float:
         return edge_length(self.site.face, self.site.edge, self.site.dims)
 
-    @property
+    @cached_property
     def partner_depth(self) -> float:
         return edge_depth(self.site.edge, self.site.face, self.site.dims)
 

@@ -32,6 +32,7 @@ sit on the female flap's centre-line edge.
 
 from __future__ import annotations
 
+from functools import cached_property
 from typing import Mapping
 
 from ..box import OPPOSITE, edge_depth, edge_length, neighbours
@@ -52,24 +53,24 @@ class Lock123(Mechanism):
         Param("side_k", "", "hip offset: reach of the side flaps (mm)"),
     )
 
-    @property
+    @cached_property
     def female_wall(self) -> str:
         return self.site.edge
 
-    @property
+    @cached_property
     def male_wall(self) -> str:
         return OPPOSITE[self.site.edge]
 
-    @property
+    @cached_property
     def side_walls(self) -> tuple[str, str]:
         s = [f for f in neighbours(self.site.face) if f not in (self.female_wall, self.male_wall)]
         return s[0], s[1]
 
-    @property
+    @cached_property
     def d0(self) -> float:
         return edge_length(self.site.face, self.female_wall, self.site.dims)
 
-    @property
+    @cached_property
     def d1(self) -> float:
         return edge_depth(self.site.face, self.female_wall, self.site.dims)
 

@@ -32,17 +32,25 @@ tongue_radius x6    corner radius of the tongue                  [0, d2]
 with x5 = x6 = 0 when x4 = 0. Extra constraints (documented equivalents of the
 missing figure): the dust flaps clear each other (x3 < d0 / 2), the tuck is no
 deeper than the lid (so it swings in under it), the tongue's radius fits it,
-and each dust flap keeps a free tip edge.
+each dust flap keeps a free tip edge, and the dust flaps' relief on the tuck
+side is wider than the band in which the tuck enters the box while the lid
+closes (see :meth:`TuckAndTongue.tuck_path`), so rigid panels fold without
+passing through each other.
 """
 
 from __future__ import annotations
 
 import math
+from functools import cached_property
 from typing import Mapping
+
+import numpy as np
 
 from ..box import OPPOSITE, edge_depth, edge_end_faces, edge_length, neighbours
 from ..outline import QUARTER_BULGE, Outline
 from .base import MIN_FEATURE, Mechanism, PanelSpec, Param, clean, mirror_x
+
+_PHI = np.linspace(0.0, math.pi / 2, 181)[1:]  # lid angles from closed, for the tuck's path
 
 FRONT_TAPER = math.tan(math.radians(15.0))
 REAR_TAPER = math.tan(math.radians(20.0))
@@ -64,32 +72,32 @@ class TuckAndTongue(Mechanism):
     )
 
     # -- site geometry ---------------------------------------------------
-    @property
+    @cached_property
     def lid(self) -> str:
         return self.site.face
 
-    @property
+    @cached_property
     def tuck_wall(self) -> str:
         return self.site.edge
 
-    @property
+    @cached_property
     def hinge_wall(self) -> str:
         return OPPOSITE[self.site.edge]
 
-    @property
+    @cached_property
     def side_walls(self) -> tuple[str, str]:
         s = [f for f in neighbours(self.lid) if f not in (self.tuck_wall, self.hinge_wall)]
         return s[0], s[1]
 
-    @property
+    @cached_property
     def d0(self) -> float:
         return edge_length(self.lid, self.tuck_wall, self.site.dims)
 
-    @property
+    @cached_property
     def d1(self) -> float:
         return edge_depth(self.lid, self.tuck_wall, self.site.dims)
 
-    @property
+    @cached_property
     def d2(self) -> float:
         return edge_depth(self.tuck_wall, self.lid, self.site.dims)
 
@@ -113,6 +121,38 @@ class TuckAndTongue(Mechanism):
 
     def _relief(self, p) -> float:
         return (self.d1 - p["dust_length"]) / 2
+
+    # -- folding ---------------------------------------------------------
+    def tuck_overfold(self, p) -> float:
+        """Degrees past square the tuck is folded while the lid closes.
+
+        Rigid panels cannot flex, so the tuck is pre-folded to 90 + delta with
+        delta = atan(tuck depth / lid depth) + 3 degrees; its tip then stays
+        inside the wall while the lid swings shut, and it settles back to
+        square afterwards.
+        """
+        return math.degrees(math.atan2(p["tuck_depth"], self.d1)) + 3.0
+
+    def tuck_path(self, p) -> tuple[float, float]:
+        """Where the over-folded tuck crosses the lid plane while the lid closes.
+
+        Returns ``(nearest, farthest)`` distances from the inside of the tuck
+        wall, over the lid angles at which the tuck reaches below the lid
+        plane. The dust flaps must keep clear of the band up to ``farthest``
+        and ``nearest`` must not be negative (the tuck would cut the wall).
+        """
+        t, b = p["tuck_depth"], self.d1
+        delta = math.radians(self.tuck_overfold(p))
+        phi = _PHI
+        ca = np.cos(delta - phi)
+        s = b * np.sin(phi) / np.where(ca > 1e-9, ca, np.nan)
+        ok = np.isfinite(s) & (s <= t)
+        if not ok.any():
+            return 0.0, 0.0
+        yc = b * (1 - np.cos(phi)) + b * np.sin(phi) * np.tan(delta - phi)
+        tip = b * (1 - np.cos(phi)) + t * np.sin(delta - phi)  # the tip, while below the plane
+        below = b * np.sin(phi) < t * ca
+        return float(min(yc[ok].min(), tip[below].min() if below.any() else 0.0)), float(yc[ok].max())
 
     # -- declarations ----------------------------------------------------
     def ranges(self) -> dict[str, tuple[float, float]]:
@@ -145,7 +185,10 @@ class TuckAndTongue(Mechanism):
         front = r + ch + (x3 - sh - ch) * FRONT_TAPER
         rear = r + x3 * REAR_TAPER
         has_tongue = p["tongue_width"] > 0
+        near, far = self.tuck_path(p)
         out = {
+            "tuck swings in clear of the dust flaps": r - far - min(0.5, 0.02 * d1),
+            "tuck tip stays inside the wall": near,
             "dust flaps clear each other": 0.5 * d0 - x3 - 1e-3 * d0,
             "tuck no deeper than the lid": d1 - p["tuck_depth"],
             "dust flap keeps a tip": (d1 - front - rear) - 0.1 * d1,
@@ -179,7 +222,7 @@ class TuckAndTongue(Mechanism):
             [0.0, 0.0, 0.0, 0.0, QUARTER_BULGE if rt > 0 else 0.0, 0.0, QUARTER_BULGE if rt > 0 else 0.0, 0.0],
             tol,
         )
-        out.append(PanelSpec("tuck", (self.lid, self.tuck_wall), self.tuck_wall, tuck, (s, d0 - s)))
+        out.append(PanelSpec("tuck", (self.lid, self.tuck_wall), self.tuck_wall, tuck, (s, d0 - s), side="inside"))
         # dust flaps: on each side wall's edge towards the lid, local x in [0, d1]
         x3 = p["dust_depth"]
         sh, ch = self._shoulder(p), self._chamfer(p)
@@ -193,7 +236,7 @@ class TuckAndTongue(Mechanism):
         for wall in self.side_walls:
             x0_face, _ = edge_end_faces(wall, self.lid)
             local = flap if x0_face == self.tuck_wall else mirror_x(flap, d1)
-            out.append(PanelSpec("dust_flap", (wall, self.lid), self.lid, local, (r, d1 - r)))
+            out.append(PanelSpec("dust_flap", (wall, self.lid), self.lid, local, (r, d1 - r), side="inside"))
         # tongue: on the tuck wall's edge towards the lid, over the closed lid
         w = p["tongue_width"]
         if w > 0:
@@ -206,5 +249,5 @@ class TuckAndTongue(Mechanism):
                 [0.0, 0.0, b, 0.0, b, 0.0],
                 tol,
             )
-            out.append(PanelSpec("tongue", (self.tuck_wall, self.lid), self.lid, tongue, (m, m + w)))
+            out.append(PanelSpec("tongue", (self.tuck_wall, self.lid), self.lid, tongue, (m, m + w), side="outside"))
         return tuple(out)

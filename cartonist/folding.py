@@ -1,0 +1,531 @@
+"""Folding: the sequence of rigid panel rotations, its states, and collisions.
+
+The sequence follows the paper (section 3.2): a breadth-first traversal of the
+panel tree rooted at the bottom face, refined per mechanism:
+
+* gluing tabs and dust flaps fold (to 90 degrees) just before the face they
+  hang on, so they ride into place with it;
+* a tuck lid closes last: its tuck is first folded *past* square (90 + delta,
+  see ``TuckAndTongue.tuck_overfold``) so its tip clears the wall it slides
+  down, the lid closes over the dust flaps, then the tuck settles back to
+  square against the inside of the wall;
+* a tongue folds over the closed lid, after it;
+* a 123-lock's flaps fold once every wall stands, in their interlocking
+  order: female, the two sides, male.
+
+Each step turns a set of panels about their own creases; the panels hanging
+on them ride along. ``state_at(t)`` gives every panel's rigid motion for any
+``t`` in ``[0, n_steps]``; a fractional ``t`` is part-way through a step (fold
+angles interpolate linearly).
+
+Beyond the paper, :func:`find_collision` samples the sequence and looks for
+panels passing through each other. Panels that end up stacked on one box face
+are separated by a small *layer offset* along their normals, in the order they
+arrive (from outside or from inside), so flaps lying flat against a face are
+not counted.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from .pattern import Pattern
+
+
+@dataclass(frozen=True)
+class Rotation:
+    """Panel ``panel`` turns about its crease from ``start`` to ``end`` degrees."""
+
+    panel: int
+    start: float
+    end: float
+
+
+@dataclass(frozen=True)
+class FoldStep:
+    """One step of the folding sequence."""
+
+    label: str
+    kind: str  # "trunk", "glue_tab", "tuck_and_tongue" or "lock_123": weights key
+    rotations: tuple[Rotation, ...]
+
+    @property
+    def panels(self) -> tuple[int, ...]:
+        """The panels turning about their own creases in this step."""
+        return tuple(r.panel for r in self.rotations)
+
+
+@dataclass(frozen=True)
+class Collision:
+    """Two panels passing through each other while folding."""
+
+    step: int
+    t: float
+    panels: tuple[str, str]
+    label: str
+
+    def __str__(self) -> str:
+        return f"step {self.step + 1} ({self.label}), t = {self.t:.3f}: {self.panels[0]} passes through {self.panels[1]}"
+
+
+@dataclass(frozen=True, eq=False)
+class FoldSequence:
+    """The folding sequence of a pattern.
+
+    >>> from cartonist import synthesize
+    >>> seq = folding_sequence(synthesize((120, 80, 50), seed=7))
+    >>> import numpy as np
+    >>> closed = seq.state_at(seq.n_steps)
+    >>> bool(np.allclose(closed, np.array(seq.pattern.motions)))
+    True
+    """
+
+    pattern: Pattern
+    steps: tuple[FoldStep, ...]
+
+    @property
+    def n_steps(self) -> int:
+        return len(self.steps)
+
+    # -- angles ----------------------------------------------------------
+    @cached_property
+    def _tables(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per step (rows) and panel (columns): angle at step start and end."""
+        n = len(self.pattern.panels)
+        cur = np.zeros(n)
+        starts, ends = [], []
+        for st in self.steps:
+            s = cur.copy()
+            e = cur.copy()
+            for r in st.rotations:
+                s[r.panel] = r.start
+                e[r.panel] = r.end
+            starts.append(s)
+            ends.append(e)
+            cur = e
+        return np.array(starts).reshape(-1, n), np.array(ends).reshape(-1, n)
+
+    def angles_at(self, t) -> np.ndarray:
+        """Crease angle of every panel (degrees) at times ``t`` (scalar or array)."""
+        ts = np.atleast_1d(np.asarray(t, float))
+        if np.any(~np.isfinite(ts)) or ts.min() < 0 or ts.max() > self.n_steps:
+            raise ValueError(f"t must lie in [0, {self.n_steps}]")
+        starts, ends = self._tables
+        n = len(self.pattern.panels)
+        if self.n_steps == 0:
+            return np.zeros((len(ts), n)) if np.ndim(t) else np.zeros(n)
+        k = np.minimum(np.floor(ts).astype(int), self.n_steps - 1)
+        frac = (ts - k)[:, None]
+        out = starts[k] + (ends[k] - starts[k]) * frac
+        return out if np.ndim(t) else out[0]
+
+    # -- motions ---------------------------------------------------------
+    @cached_property
+    def _hinges(self):
+        v = self.pattern.vertices
+        return [None if p.crease is None else _HingeAxis(v[p.crease[0]], v[p.crease[1]]) for p in self.pattern.panels]
+
+    def motions_at(self, ts, frame: str = "box") -> np.ndarray:
+        """Motions (K, P, 4, 4) of every panel at each time in ``ts``.
+
+        ``frame="box"``: the root panel sits on its box face and the rest fold
+        around it (``state_at(n_steps)`` is the closed carton of the audit).
+        ``frame="flat"``: the same motion seen from the flat pattern's frame, so
+        ``t = 0`` is the identity for every panel.
+        """
+        ts = np.atleast_1d(np.asarray(ts, float))
+        ang = self.angles_at(ts) if np.ndim(ts) else self.angles_at(ts)[None]
+        k = len(ts)
+        panels = self.pattern.panels
+        out = np.empty((k, len(panels), 4, 4))
+        root = self.pattern.root
+        base = self.pattern.motions[root] if frame == "box" else np.eye(4)
+        if frame not in ("box", "flat"):
+            raise ValueError("frame must be 'box' or 'flat'")
+        for i, p in enumerate(panels):  # panels are stored parents first
+            if p.parent is None:
+                out[:, i] = base
+                continue
+            out[:, i] = out[:, p.parent] @ self._hinges[i].rotations(ang[:, i])
+        return out
+
+    def samples(self, per_step: int = 6) -> tuple[np.ndarray, np.ndarray]:
+        """Sample times (each step's start, ``per_step`` interior times and end)
+        and the motions there, shape (T, P, 4, 4). Cached."""
+        cache = self._sample_cache
+        if per_step not in cache:
+            frac = np.arange(0, per_step + 2) / (per_step + 1)
+            ts = (np.arange(self.n_steps)[:, None] + frac[None]).ravel()
+            cache[per_step] = (ts, self.motions_at(ts) if len(ts) else np.zeros((0, len(self.pattern.panels), 4, 4)))
+        return cache[per_step]
+
+    @cached_property
+    def _sample_cache(self) -> dict:
+        return {}
+
+    def state_at(self, t: float, frame: str = "box") -> np.ndarray:
+        """Motions (P, 4, 4) of every panel at time ``t``."""
+        return self.motions_at(np.array([float(t)]), frame)[0]
+
+    def moving(self, step: int) -> set[int]:
+        """Panels whose pose changes during ``step`` (rotating or riding)."""
+        turning = set(self.steps[step].panels)
+        out = set()
+        for i, p in enumerate(self.pattern.panels):
+            q: int | None = i
+            while q is not None:
+                if q in turning:
+                    out.add(i)
+                    break
+                q = self.pattern.panels[q].parent
+        return out
+
+    # -- stacking --------------------------------------------------------
+    @cached_property
+    def layers(self) -> tuple[int, ...]:
+        """Stacking order of each panel on its box face (0 = trunk face level).
+
+        Negative layers lie outside the face, positive ones inside; panels that
+        arrive from outside stack outwards, those arriving from inside inwards.
+        """
+        pat = self.pattern
+        n = len(pat.panels)
+        arrive = np.full(n, -1)  # last step in which each panel moves (-1: never)
+        for k in range(self.n_steps):
+            for i in self.moving(k):
+                arrive[i] = k
+        side = np.ones(n)  # > 0: arrives from outside its face plane
+        movers = [i for i in range(n) if arrive[i] >= 0]
+        if movers:
+            per_step = 6
+            _, mot = self.samples(per_step)
+            for i in movers:
+                before = mot[arrive[i] * (per_step + 2) + per_step, i]  # last sample before arrival
+                m1 = pat.motions[i]
+                c = pat.panel_outline(i, 4).mean(axis=0)
+                side[i] = float((_apply(before, c[None]) - _apply(m1, c[None]))[0] @ m1[:3, 2])
+                if abs(side[i]) <= pat.tol:  # slid in within the plane: free to stack where it works
+                    side[i] = 1.0 if pat.panels[i].side == "outside" else -1.0
+        stacks: dict[str, list[int]] = {}
+        for i in sorted(range(n), key=lambda i: (arrive[i], not pat.panels[i].is_trunk, i)):
+            st = stacks.setdefault(pat.panels[i].face, [])
+            if side[i] > 0:
+                st.append(i)  # from outside: over everything already there
+            else:
+                st.insert(0, i)  # from inside: under everything already there
+        layer = [0] * n
+        for st in stacks.values():
+            ref = next((j for j, i in enumerate(st) if pat.panels[i].is_trunk), None)
+            if ref is None:  # a 123-lock face: the first flap to arrive is the reference
+                ref = st.index(min(st, key=lambda i: (arrive[i], i)))
+            for j, i in enumerate(st):
+                layer[i] = ref - j  # outward = negative
+        return tuple(layer)
+
+
+def misplaced_panels(seq: FoldSequence) -> list[str]:
+    """Panels that end on the wrong side of their face (e.g. a tuck outside its wall)."""
+    out = []
+    for i, p in enumerate(seq.pattern.panels):
+        layer = seq.layers[i]
+        if (p.side == "inside" and layer <= 0) or (p.side == "outside" and layer >= 0):
+            out.append(f"{p.name} ends {'outside' if layer < 0 else 'level with'} {p.face}"
+                       if p.side == "inside" else f"{p.name} ends under {p.face}")
+    return out
+
+
+class _HingeAxis:
+    """A crease line in the flat, ready to give rotations about it."""
+
+    __slots__ = ("kx", "kk", "p")
+
+    def __init__(self, a, b) -> None:
+        d = np.array([b[0] - a[0], b[1] - a[1], 0.0])
+        d /= np.linalg.norm(d)
+        self.kx = np.array([[0, -d[2], d[1]], [d[2], 0, -d[0]], [-d[1], d[0], 0]])
+        self.kk = self.kx @ self.kx
+        self.p = np.array([a[0], a[1], 0.0])
+
+    def rotations(self, angles_deg: np.ndarray) -> np.ndarray:
+        """Batched 4x4 rotations (see :func:`cartonist.pattern.hinge_rotation`)."""
+        t = np.radians(np.asarray(angles_deg, float))
+        c, s = np.cos(t), np.sin(t)
+        r = np.eye(3)[None] + s[:, None, None] * self.kx[None] + (1 - c)[:, None, None] * self.kk[None]
+        m = np.zeros((len(t), 4, 4))
+        m[:, :3, :3] = r
+        m[:, :3, 3] = self.p - r @ self.p
+        m[:, 3, 3] = 1.0
+        return m
+
+
+def hinge_rotations(a, b, angles_deg: np.ndarray) -> np.ndarray:
+    """Batched 4x4 rotations about the flat line a -> b (see ``hinge_rotation``)."""
+    return _HingeAxis(a, b).rotations(angles_deg)
+
+
+def _apply(m: np.ndarray, pts2: np.ndarray) -> np.ndarray:
+    return pts2 @ m[:3, :2].T + m[:3, 3]
+
+
+def _mech_kind(pattern: Pattern, i: int) -> str:
+    p = pattern.panels[i]
+    return "trunk" if p.mechanism is None else pattern.design.mechanisms[p.mechanism].type
+
+
+def folding_sequence(pattern: Pattern) -> FoldSequence:
+    """The folding sequence of ``pattern`` (deterministic)."""
+    pat = pattern
+    panels = pat.panels
+    design = pat.design
+    hosted: dict[int, list[int]] = {}
+    for i, p in enumerate(panels):
+        if p.parent is not None and not p.is_trunk:
+            hosted.setdefault(p.parent, []).append(i)
+    lid_of_mech = {}  # trunk panel index of each tuck lid -> mechanism index
+    for mi, m in enumerate(design.mechanisms):
+        if m.type == "tuck_and_tongue":
+            lid = next(i for i, p in enumerate(panels) if p.is_trunk and p.face == m.face)
+            lid_of_mech[lid] = mi
+
+    def of_role(host: int, *roles: str) -> list[int]:
+        return [i for i in hosted.get(host, []) if panels[i].role in roles]
+
+    def names(ids) -> str:
+        return ", ".join(panels[i].name for i in ids)
+
+    steps: list[FoldStep] = []
+
+    def add(label, kind, ids, start, end):
+        if ids:
+            steps.append(FoldStep(label, kind, tuple(Rotation(i, start, end) for i in ids)))
+
+    def prefold(host: int) -> None:
+        tabs = of_role(host, "glue_tab")
+        flaps = of_role(host, "dust_flap")
+        add(f"glue tab on {panels[host].name}", "glue_tab", tabs, 0.0, 90.0)
+        add(f"dust flap on {panels[host].name}", "tuck_and_tongue", flaps, 0.0, 90.0)
+
+    root = pat.root
+    trunk = [i for i, p in enumerate(panels) if p.is_trunk]  # BFS order
+    prefold(root)
+    if root in lid_of_mech:  # a bottom lid: its tuck stands up before its wall arrives
+        add(f"tuck on {panels[root].name}", "tuck_and_tongue", of_role(root, "tuck"), 0.0, 90.0)
+    order = [i for i in trunk if i != root and i not in lid_of_mech] + [i for i in trunk if i != root and i in lid_of_mech]
+    for f in order:
+        prefold(f)
+        if f in lid_of_mech:
+            spec = design.mechanisms[lid_of_mech[f]]
+            delta = spec.bind(pat.dims).tuck_overfold(spec.param_dict)
+            tuck = of_role(f, "tuck")
+            add(f"tuck on {panels[f].name} (past square)", "tuck_and_tongue", tuck, 0.0, 90.0 + delta)
+            add(f"close {panels[f].name}", "trunk", [f], 0.0, 90.0)
+            add(f"tuck into {panels[tuck[0]].face}", "tuck_and_tongue", tuck, 90.0 + delta, 90.0)
+            tongue = [i for i, p in enumerate(panels) if p.role == "tongue" and p.mechanism == lid_of_mech[f]]
+            add(f"tongue over {panels[f].name}", "tuck_and_tongue", tongue, 0.0, 90.0)
+        else:
+            add(f"fold {panels[f].name}", "trunk", [f], 0.0, 90.0)
+    if root in lid_of_mech:
+        tongue = [i for i, p in enumerate(panels) if p.role == "tongue" and p.mechanism == lid_of_mech[root]]
+        add(f"tongue over {panels[root].name}", "tuck_and_tongue", tongue, 0.0, 90.0)
+    for mi, m in enumerate(design.mechanisms):
+        if m.type != "lock_123":
+            continue
+        flaps = [i for i, p in enumerate(panels) if p.mechanism == mi]
+        for role, label in (("lock_female", "female"), ("lock_side", "sides"), ("lock_male", "male")):
+            ids = [i for i in flaps if panels[i].role == role]
+            add(f"123-lock {label} on {m.face}: {names(ids)}", "lock_123", ids, 0.0, 90.0)
+    seq = FoldSequence(pat, tuple(steps))
+    _check_complete(seq)
+    return seq
+
+
+def _check_complete(seq: FoldSequence) -> None:
+    """Every crease reaches its closed angle (an internal invariant)."""
+    end = seq.angles_at(seq.n_steps) if seq.n_steps else np.zeros(len(seq.pattern.panels))
+    want = np.array([p.fold_angle if p.parent is not None else 0.0 for p in seq.pattern.panels])
+    if not np.allclose(end, want):
+        bad = [seq.pattern.panels[i].name for i in np.nonzero(~np.isclose(end, want))[0]]
+        raise AssertionError(f"folding sequence leaves creases unfolded: {bad}")
+
+
+# -- collision check -----------------------------------------------------------
+def find_collision(seq: FoldSequence, samples_per_step: int = 6) -> Collision | None:
+    """The first time two panels pass through each other, or None.
+
+    Each step is sampled at ``samples_per_step`` interior times and at its end.
+    Each panel is offset along its own normal by its layer (see
+    :attr:`FoldSequence.layers`) times ``1e-4`` of the largest box dimension,
+    so flaps stacked on a face are parallel, not coplanar; and it is inset by
+    twice that, so panels meeting at a corner point do not count. Two panels
+    collide when each crosses the other's plane by more than a quarter of the
+    offset and their crossing segments overlap on the line where the planes
+    meet. Panels joined by a crease are not compared.
+    """
+    pat = seq.pattern
+    n = len(pat.panels)
+    if n < 2 or not seq.steps:
+        return None
+    eps = 1e-4 * pat.dims.largest
+    margin = eps / 4
+    layers = seq.layers
+    outlines = [inset(pat.panel_outline(i, 4), 2 * eps) for i in range(n)]
+    width = max(len(o) for o in outlines)
+    local = np.zeros((n, width, 4))
+    for i, o in enumerate(outlines):
+        pad = np.vstack([o, np.repeat(o[-1:], width - len(o), axis=0)])  # repeats change no extremes
+        local[i, :, :2] = pad
+        local[i, :, 2] = -layers[i] * eps
+        local[i, :, 3] = 1.0
+    related = np.eye(n, dtype=bool)
+    for i, p in enumerate(pat.panels):
+        if p.parent is not None:
+            related[i, p.parent] = related[p.parent, i] = True
+    # samples of step k: its start, interior times and its end (each start
+    # repeats the previous end, so side flips across sample gaps are seen)
+    per = samples_per_step + 2
+    steps_n = seq.n_steps
+    all_ts, mot = seq.samples(samples_per_step)  # (T,), (T, P, 4, 4)
+    step_of = np.repeat(np.arange(steps_n), per)
+    world = np.einsum("tpij,pnj->tpni", mot[:, :, :3, :], local)  # (T, P, W, 3)
+    normal = mot[:, :, :3, 2]
+    origin = world[:, :, 0]
+    lo, hi = world.min(axis=2), world.max(axis=2)
+    iu = np.triu_indices(n, 1)
+    keep = ~related[iu]
+    a_idx, b_idx = iu[0][keep], iu[1][keep]
+    moving = np.zeros((steps_n, n), bool)
+    for k in range(steps_n):
+        moving[k, list(seq.moving(k))] = True
+    active = (moving[:, a_idx] | moving[:, b_idx])[step_of]  # (T, Q)
+    box = (np.minimum(hi[:, a_idx], hi[:, b_idx]) - np.maximum(lo[:, a_idx], lo[:, b_idx]) > -margin).all(axis=2)
+    same_step = (step_of[:-1] == step_of[1:])[:, None]
+    near = box.copy()  # plane sides are needed one sample either side of a box hit
+    near[1:] |= box[:-1] & same_step
+    near[:-1] |= box[1:] & same_step
+    tt, qq = np.nonzero(near & active)
+    shape = box.shape
+    amax = np.zeros(shape)
+    amin = np.zeros(shape)
+    bmax = np.zeros(shape)
+    bmin = np.zeros(shape)
+    da_g = np.einsum("mwc,mc->mw", world[tt, a_idx[qq]] - origin[tt, b_idx[qq]][:, None], normal[tt, b_idx[qq]])
+    db_g = np.einsum("mwc,mc->mw", world[tt, b_idx[qq]] - origin[tt, a_idx[qq]][:, None], normal[tt, a_idx[qq]])
+    amax[tt, qq], amin[tt, qq] = da_g.max(axis=1), da_g.min(axis=1)
+    bmax[tt, qq], bmin[tt, qq] = db_g.max(axis=1), db_g.min(axis=1)
+    where = {(int(t), int(q)): j for j, (t, q) in enumerate(zip(tt, qq))}
+    straddle = (amax > margin) & (amin < -margin) & (bmax > margin) & (bmin < -margin) & box & active
+    # between two samples of a step, one panel went wholly from one side of the
+    # other's plane to the other side while the other left its side too: they
+    # passed through each other, if they overlap seen along the normal (a
+    # swinging panel whose *plane* sweeps past a panel does not count)
+    side_a = np.where(amin > margin, 1, np.where(amax < -margin, -1, 0))
+    side_b = np.where(bmin > margin, 1, np.where(bmax < -margin, -1, 0))
+    flip_a = side_a[:-1] * side_a[1:] < 0
+    flip_b = side_b[:-1] * side_b[1:] < 0
+    left_a = (side_a[:-1] != 0) & (side_a[1:] != side_a[:-1])
+    left_b = (side_b[:-1] != 0) & (side_b[1:] != side_b[:-1])
+    flips = ((flip_a & left_b) | (flip_b & left_a)) & same_step & active[1:]
+    events = sorted([(int(t), 0, int(q)) for t, q in np.argwhere(straddle)]
+                    + [(int(t) + 1, 1, int(q)) for t, q in np.argwhere(flips)])
+    for t, kind, q in events:
+        a, b = a_idx[q], b_idx[q]
+        na, nb = len(outlines[a]), len(outlines[b])
+        if kind == 0:
+            j = where[(t, q)]
+            found = _overlap_on_cut_line(world[t, a, :na], world[t, b, :nb], da_g[j, :na], db_g[j, :nb],
+                                         normal[t, a], normal[t, b], margin)
+        else:
+            found = any(_overlap_seen_along(world[u, a, :na], world[u, b, :nb], normal[u, b]) for u in (t - 1, t))
+        if found:
+            k = int(step_of[t])
+            first, second = (a, b) if moving[k, a] else (b, a)
+            return Collision(k, float(all_ts[t]), (pat.panels[first].name, pat.panels[second].name), seq.steps[k].label)
+    return None
+
+
+def inset(pts: np.ndarray, d: float) -> np.ndarray:
+    """The counter-clockwise polygon ``pts`` with every edge moved inward by ``d``."""
+    e = np.empty_like(pts)
+    e[:-1] = pts[1:] - pts[:-1]
+    e[-1] = pts[0] - pts[-1]
+    e /= np.sqrt((e * e).sum(axis=1))[:, None]
+    n_in = np.empty_like(e)  # left normals: inward for CCW
+    n_in[:, 0], n_in[:, 1] = -e[:, 1], e[:, 0]
+    n_prev = np.empty_like(n_in)
+    n_prev[1:], n_prev[0] = n_in[:-1], n_in[-1]
+    denom = 1.0 + (n_in * n_prev).sum(axis=1)
+    denom = np.maximum(denom, 0.2)  # limit the miter at sharp corners
+    return pts + d * (n_in + n_prev) / denom[:, None]
+
+
+def _intervals(pts: np.ndarray, dist: np.ndarray, u: np.ndarray) -> list[tuple[float, float]]:
+    """Where the closed polygon ``pts`` crosses a plane (signed distances
+    ``dist``), as intervals of the parameter ``x . u`` along the cut line."""
+    nxt = np.roll(np.arange(len(pts)), -1)
+    d0, d1 = dist, dist[nxt]
+    cross = (d0 > 0) != (d1 > 0)
+    if not cross.any():
+        return []
+    i = np.nonzero(cross)[0]
+    w = d0[i] / (d0[i] - d1[i])
+    p = pts[i] + (pts[nxt[i]] - pts[i]) * w[:, None]
+    s = np.sort(p @ u)
+    return [(s[j], s[j + 1]) for j in range(0, len(s) - 1, 2)]
+
+
+def _overlap_seen_along(pa: np.ndarray, pb: np.ndarray, n: np.ndarray) -> bool:
+    """Do polygons A and B overlap when projected along ``n`` (B's normal)?"""
+    e1 = pb[1] - pb[0]
+    e1 = e1 - (e1 @ n) * n
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    a2 = np.column_stack([(pa - pb[0]) @ e1, (pa - pb[0]) @ e2])
+    b2 = np.column_stack([(pb - pb[0]) @ e1, (pb - pb[0]) @ e2])
+    return polygons_overlap(a2, b2)
+
+
+def polygons_overlap(p: np.ndarray, q: np.ndarray) -> bool:
+    """True when two simple 2D polygons share interior points."""
+    if (p.max(axis=0) < q.min(axis=0)).any() or (q.max(axis=0) < p.min(axis=0)).any():
+        return False
+    if _inside(p, q).any() or _inside(q, p).any():
+        return True
+    a0, a1 = p, np.roll(p, -1, axis=0)
+    b0, b1 = q, np.roll(q, -1, axis=0)
+    da = a1 - a0
+    db = b1 - b0
+    cross = da[:, None, 0] * db[None, :, 1] - da[:, None, 1] * db[None, :, 0]
+    w = b0[None] - a0[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (w[..., 0] * db[None, :, 1] - w[..., 1] * db[None, :, 0]) / cross
+        t = (w[..., 0] * da[:, None, 1] - w[..., 1] * da[:, None, 0]) / cross
+    return bool(((s > 0) & (s < 1) & (t > 0) & (t < 1)).any())
+
+
+def _inside(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Even-odd point-in-polygon test for many points."""
+    x, y = pts[:, 0:1], pts[:, 1:2]
+    x0, y0 = poly[:, 0][None], poly[:, 1][None]
+    x1, y1 = np.roll(poly[:, 0], -1)[None], np.roll(poly[:, 1], -1)[None]
+    cond = (y0 > y) != (y1 > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+    return (cond & (x < xc)).sum(axis=1) % 2 == 1
+
+
+def _overlap_on_cut_line(pa, pb, da, db, na, nb, margin: float) -> bool:
+    """Do the parts of A and B that cross each other's planes overlap?"""
+    u = np.cross(na, nb)
+    norm = np.linalg.norm(u)
+    if norm < 1e-9:
+        return False  # parallel planes never cross transversally
+    u /= norm
+    for a0, a1 in _intervals(pa, da, u):
+        for b0, b1 in _intervals(pb, db, u):
+            if min(a1, b1) - max(a0, b0) > 4 * margin:
+                return True
+    return False
