@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 from ..cli import EXIT_OK, dims_arg, formats_arg, out_dir, seed_arg, summary, write_outputs
+from .export import add_render_options
 
 
 def run(args) -> int:
-    from ..exchange import FORMATS
+    from ..exchange import FORMATS, options_for
     from ..synthesis import synthesize
+    from .export import render_options
 
     out = out_dir(args.output)
     pattern = synthesize(args.dims, seed=args.seed)
-    written = write_outputs(pattern, out, args.formats or FORMATS)
+    formats = args.formats or FORMATS
+    opts = render_options(args)
+    written = write_outputs(pattern, out, formats, **{f: options_for(f, opts) for f in formats})
     print(summary(pattern))
     print("  wrote " + ", ".join(str(p) for p in written))
     return EXIT_OK
@@ -23,4 +27,5 @@ def register(sub) -> None:
     g.add_argument("--seed", type=seed_arg, default=0, help="random seed (default 0)")
     g.add_argument("-o", "--output", default="out", help="output folder (default out/)")
     g.add_argument("--formats", type=formats_arg, default=None, help="comma-separated formats (default: all)")
+    add_render_options(g)
     g.set_defaults(func=run)

@@ -2,20 +2,31 @@
 
 Every format has a *renderer* ``render(pattern, **options) -> bytes``;
 :func:`write` renders first and then writes atomically, so a failure never
-leaves a half-written file.
+leaves a half-written file. :func:`write_many` renders nothing itself: it puts
+several already-rendered files in place together, all or none.
+
+Renderers take the options they understand as keyword arguments (the layer
+map ``layers``, the PDF ``paper``, ...); :func:`options_for` picks, from a set
+of options, those a format's renderer accepts, so a command line can offer
+one ``--layers`` for every format.
 """
 
 from __future__ import annotations
 
+import inspect
+from contextlib import ExitStack
 from importlib import import_module
-from typing import Callable
+from pathlib import Path
+from typing import Any, Callable, Mapping
 
-from ..atomic import write_bytes
+from ..atomic import atomic_path, write_bytes
 
 #: format name -> (module, renderer function, file name used by ``generate``)
 _TABLE: dict[str, tuple[str, str, str]] = {
     "svg": ("svg", "svg_bytes", "pattern.svg"),
     "dxf": ("dxf", "dxf_bytes", "pattern.dxf"),
+    "pdf": ("pdf", "pdf_bytes", "pattern.pdf"),
+    "cf2": ("cf2", "cf2_bytes", "pattern.cf2"),
     "fold": ("fold", "fold_bytes", "pattern.fold"),
 }
 
@@ -39,6 +50,18 @@ def renderer(fmt: str) -> Callable[..., bytes]:
     return getattr(import_module(f"{__name__}.{module}"), func)
 
 
+def accepts(fmt: str, option: str) -> bool:
+    """Whether format ``fmt``'s renderer takes keyword ``option``."""
+    params = inspect.signature(renderer(fmt)).parameters
+    return option in params and params[option].kind in (
+        inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+
+
+def options_for(fmt: str, options: Mapping[str, Any]) -> dict[str, Any]:
+    """The subset of ``options`` (those not None) that ``fmt``'s renderer takes."""
+    return {k: v for k, v in options.items() if v is not None and accepts(fmt, k)}
+
+
 def render(fmt: str, pattern, **options) -> bytes:
     return renderer(fmt)(pattern, **options)
 
@@ -46,3 +69,16 @@ def render(fmt: str, pattern, **options) -> bytes:
 def write(fmt: str, pattern, path, **options) -> None:
     """Render ``pattern`` as ``fmt`` and write it to ``path`` atomically."""
     write_bytes(path, render(fmt, pattern, **options))
+
+
+def write_many(files: Mapping[Path, bytes]) -> None:
+    """Write every ``path -> bytes`` through a temporary file next to it, then
+    rename them all into place; if any write fails, every temporary file is
+    removed and no target is touched."""
+    with ExitStack() as stack:
+        for path, data in files.items():
+            try:
+                tmp = stack.enter_context(atomic_path(path))
+                tmp.write_bytes(data)
+            except OSError as e:  # name the target, not the temporary file
+                raise OSError(e.errno, e.strerror or str(e), str(path)) from None

@@ -1,12 +1,21 @@
-"""Line kinds of a dieline and the pattern's drawable geometry, format-neutral."""
+"""The pattern's drawable geometry by line kind, format-neutral.
+
+Every writer (DXF, SVG, PDF, CF2) draws what :func:`line_sets` returns, so
+they all agree on what is cut and what is creased. Coordinates are flat
+pattern millimetres, y up, seen from the printed side. Arcs are kept as
+bulges (the DXF convention: ``tan(sweep / 4)``, positive counter-clockwise);
+:func:`arc_geometry` turns one into a centre, radius and angles.
+"""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..pattern import Pattern
+from .layers import LineKind
 
 
 @dataclass(frozen=True)
@@ -17,16 +26,75 @@ class Path2D:
     bulges: tuple[float, ...]
     closed: bool
 
+    def segments(self):
+        """``(a, b, bulge)`` for every segment, the closing one included."""
+        n = len(self.points)
+        count = n if self.closed else n - 1
+        for i in range(count):
+            yield self.points[i], self.points[(i + 1) % n], self.bulges[i]
+
+    @property
+    def length(self) -> float:
+        """Length along the path, arcs measured as arcs."""
+        return sum(segment_length(a, b, bl) for a, b, bl in self.segments())
+
+
+@dataclass(frozen=True)
+class Arc:
+    """A circular arc from ``start`` to ``end`` about ``centre``.
+
+    ``start_angle`` is in degrees; ``sweep`` is in degrees, positive
+    counter-clockwise.
+    """
+
+    start: tuple[float, float]
+    end: tuple[float, float]
+    centre: tuple[float, float]
+    radius: float
+    start_angle: float
+    sweep: float
+
+
+def arc_geometry(a, b, bulge: float) -> Arc:
+    """The arc of a bulged segment ``a -> b`` (``bulge != 0``)."""
+    if bulge == 0:
+        raise ValueError("a straight segment has no arc")
+    ax, ay = float(a[0]), float(a[1])
+    bx, by = float(b[0]), float(b[1])
+    theta = 4.0 * math.atan(bulge)  # signed sweep, positive counter-clockwise
+    dx, dy = bx - ax, by - ay
+    chord = math.hypot(dx, dy)
+    r = chord / (2.0 * math.sin(abs(theta) / 2.0))
+    # distance from the chord midpoint to the centre, along the left normal
+    h = r * math.cos(theta / 2.0) * math.copysign(1.0, theta)
+    cx = (ax + bx) / 2 - dy / chord * h
+    cy = (ay + by) / 2 + dx / chord * h
+    start = math.degrees(math.atan2(ay - cy, ax - cx))
+    return Arc((ax, ay), (bx, by), (cx, cy), r, start, math.degrees(theta))
+
+
+def segment_length(a, b, bulge: float) -> float:
+    chord = math.dist(a, b)
+    if bulge == 0:
+        return chord
+    theta = 4.0 * math.atan(abs(bulge))
+    return chord / (2.0 * math.sin(theta / 2.0)) * theta
+
+
+def _pt(v) -> tuple[float, float]:
+    return (float(v[0]), float(v[1]))
+
 
 def cut_paths(pattern: Pattern) -> list[Path2D]:
     """Cut lines: the closed outer outline(s), then slits as open paths."""
     v = pattern.vertices
     out = []
     for loop in pattern.cut_loops:
-        pts = tuple((float(v[a][0]), float(v[a][1])) for a, _, _ in loop)
+        pts = tuple(_pt(v[a]) for a, _, _ in loop)
         out.append(Path2D(pts, tuple(b for _, _, b in loop), True))
-    for a, b in pattern.slits:
-        out.append(Path2D(((float(v[a][0]), float(v[a][1])), (float(v[b][0]), float(v[b][1]))), (0.0,), False))
+    for a, b, kind, bulge, *_ in pattern.edges:
+        if kind == "C":
+            out.append(Path2D((_pt(v[a]), _pt(v[b])), (float(bulge),), False))
     return out
 
 
@@ -36,10 +104,23 @@ def crease_paths(pattern: Pattern) -> list[Path2D]:
     segs = []
     for a, b, kind, *_ in pattern.edges:
         if kind == "M":
-            p, q = (float(v[a][0]), float(v[a][1])), (float(v[b][0]), float(v[b][1]))
-            segs.append(tuple(sorted((p, q))))
+            segs.append(tuple(sorted((_pt(v[a]), _pt(v[b])))))
     segs.sort()
     return [Path2D(s, (0.0,), False) for s in segs]
+
+
+def line_sets(pattern: Pattern) -> dict[LineKind, list[Path2D]]:
+    """Every line of the dieline, by kind, in :class:`LineKind` order.
+
+    No mechanism makes perforations or reverse creases yet, so those lists are
+    empty; the writers draw whatever appears here.
+    """
+    return {
+        LineKind.CUT: cut_paths(pattern),
+        LineKind.CREASE: crease_paths(pattern),
+        LineKind.PERFORATION: [],
+        LineKind.REVERSE_CREASE: [],
+    }
 
 
 def label_positions(pattern: Pattern) -> list[tuple[str, float, float]]:

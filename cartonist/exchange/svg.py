@@ -1,19 +1,31 @@
-"""SVG dieline: 1 user unit = 1 mm, cut lines solid red, creases dashed blue.
+"""SVG dieline for laser cutters: 1 user unit = 1 mm, seen from the printed side.
 
-Each line kind is an Inkscape layer (a ``<g>`` with ``inkscape:groupmode``),
-so Inkscape and LightBurn show CUT and CREASE as separate layers. The flat
-pattern is drawn as seen from the printed side, y up.
+* ``width``/``height`` are in mm and the ``viewBox`` is the same size, so the
+  file imports at true scale into Inkscape, LightBurn, Illustrator and the
+  cutters' print drivers.
+* Each line kind is one ``<g>`` with Inkscape layer attributes
+  (``inkscape:groupmode="layer"``, ``inkscape:label`` = the layer name), styled
+  from the layer map: by default cut lines red, creases blue dashed. Every
+  stroke is a hairline (:data:`HAIRLINE` mm, 0.001 inch), the width laser
+  drivers read as "vector cut" rather than "engrave".
+* Closed outlines are closed paths (``Z``); arcs are SVG elliptical arcs with
+  equal radii. Slits and creases are two-point open paths.
+* Panel labels (role names) are on their own ``LABELS`` layer, which a laser
+  user can switch off.
 """
 
 from __future__ import annotations
 
 import math
-from xml.sax.saxutils import escape
+import re
+from xml.sax.saxutils import escape, quoteattr
 
 from ..pattern import Pattern
-from .lines import Path2D, crease_paths, cut_paths, label_positions
+from .layers import LayerMap, LineKind, as_layer_map
+from .lines import Path2D, label_positions, line_sets
 
 MARGIN = 5.0
+HAIRLINE = 0.0254  # mm
 
 
 def _fmt(x: float) -> str:
@@ -21,17 +33,14 @@ def _fmt(x: float) -> str:
     return "0" if s in ("-0", "") else s
 
 
-def _path_d(path: Path2D, height: float) -> str:
+def _path_d(path: Path2D, x0: float, y1: float) -> str:
     def pt(p):
-        return f"{_fmt(p[0] + MARGIN)},{_fmt(height - p[1] - MARGIN)}"
+        return f"{_fmt(p[0] - x0 + MARGIN)},{_fmt(y1 - p[1] + MARGIN)}"
 
     pts = path.points
     parts = [f"M{pt(pts[0])}"]
-    n = len(pts)
-    segs = n if path.closed else n - 1
-    for i in range(segs):
-        a, b = pts[i], pts[(i + 1) % n]
-        bulge = path.bulges[i]
+    segs = list(path.segments())
+    for i, (a, b, bulge) in enumerate(segs):
         if bulge:
             chord = math.dist(a, b)
             theta = 4 * math.atan(abs(bulge))
@@ -40,8 +49,8 @@ def _path_d(path: Path2D, height: float) -> str:
             # y is flipped in SVG, so a counter-clockwise arc becomes clockwise.
             sweep = 0 if bulge > 0 else 1
             parts.append(f"A{_fmt(r)},{_fmt(r)} 0 {large} {sweep} {pt(b)}")
-        elif i == segs - 1 and path.closed:
-            break
+        elif i == len(segs) - 1 and path.closed:
+            break  # Z draws the closing straight edge
         else:
             parts.append(f"L{pt(b)}")
     if path.closed:
@@ -49,37 +58,55 @@ def _path_d(path: Path2D, height: float) -> str:
     return " ".join(parts)
 
 
-def svg_text(pattern: Pattern, labels: bool = True) -> str:
+def _layer_ids(names: list[str]) -> list[str]:
+    out: list[str] = []
+    for name in names:
+        base = re.sub(r"[^A-Za-z0-9_.-]", "_", name)
+        if not re.match(r"[A-Za-z_]", base):
+            base = "L_" + base
+        ident, k = base, 2
+        while ident in out:
+            ident, k = f"{base}_{k}", k + 1
+        out.append(ident)
+    return out
+
+
+def svg_text(pattern: Pattern, labels: bool = True, layers: LayerMap | str | None = None) -> str:
     """The SVG document as a string."""
+    lm = as_layer_map(layers)
     x0, y0, x1, y1 = pattern.bounds
-    w = x1 + 2 * MARGIN
-    h = y1 + 2 * MARGIN
+    w = x1 - x0 + 2 * MARGIN
+    h = y1 - y0 + 2 * MARGIN
+    sets = line_sets(pattern)
+    kinds = [k for k in LineKind if sets[k] or k in (LineKind.CUT, LineKind.CREASE)]
+    names = [lm[k].name for k in kinds] + (["LABELS"] if labels else [])
+    ids = _layer_ids(names)
     out = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         f'<svg xmlns="http://www.w3.org/2000/svg" xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" '
         f'width="{_fmt(w)}mm" height="{_fmt(h)}mm" viewBox="0 0 {_fmt(w)} {_fmt(h)}">',
         f"<title>Cartonist dieline {escape(str(pattern.dims))} mm, net {pattern.design.net}</title>",
-        '<g id="CUT" inkscape:groupmode="layer" inkscape:label="CUT" fill="none" stroke="#ff0000" stroke-width="0.1">',
     ]
-    for p in cut_paths(pattern):
-        out.append(f'<path d="{_path_d(p, h)}"/>')
-    out.append("</g>")
-    out.append('<g id="CREASE" inkscape:groupmode="layer" inkscape:label="CREASE" fill="none" stroke="#0000ff" '
-               'stroke-width="0.1" stroke-dasharray="2,1">')
-    for p in crease_paths(pattern):
-        out.append(f'<path d="{_path_d(p, h)}"/>')
-    out.append("</g>")
+    for kind, ident in zip(kinds, ids):
+        st = lm[kind]
+        dash = f' stroke-dasharray="{",".join(_fmt(d) for d in st.dashes)}"' if st.dashes else ""
+        out.append(f'<g id="{ident}" inkscape:groupmode="layer" inkscape:label={quoteattr(st.name)} fill="none" '
+                   f'stroke="{st.rgb}" stroke-width="{_fmt(HAIRLINE)}" stroke-linecap="round" '
+                   f'stroke-linejoin="round"{dash}>')
+        for p in sets[kind]:
+            out.append(f'<path d="{_path_d(p, x0, y1)}"/>')
+        out.append("</g>")
     if labels:
         size = max(2.0, min(8.0, pattern.dims.largest / 25))
-        out.append(f'<g id="LABELS" inkscape:groupmode="layer" inkscape:label="LABELS" fill="#808080" '
+        out.append(f'<g id="{ids[-1]}" inkscape:groupmode="layer" inkscape:label="LABELS" fill="#808080" '
                    f'font-family="sans-serif" font-size="{_fmt(size)}" text-anchor="middle">')
         for text, cx, cy in label_positions(pattern):
-            out.append(f'<text x="{_fmt(cx + MARGIN)}" y="{_fmt(h - cy - MARGIN)}">{escape(text)}</text>')
+            out.append(f'<text x="{_fmt(cx - x0 + MARGIN)}" y="{_fmt(y1 - cy + MARGIN)}">{escape(text)}</text>')
         out.append("</g>")
     out.append("</svg>")
     return "\n".join(out) + "\n"
 
 
-def svg_bytes(pattern: Pattern, labels: bool = True) -> bytes:
+def svg_bytes(pattern: Pattern, labels: bool = True, layers: LayerMap | str | None = None) -> bytes:
     """The SVG dieline, UTF-8 encoded."""
-    return svg_text(pattern, labels).encode("utf-8")
+    return svg_text(pattern, labels, layers).encode("utf-8")

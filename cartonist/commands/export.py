@@ -1,0 +1,119 @@
+"""``cartonist export design.json --dxf F --svg F --pdf F ...``: write chosen files.
+
+There is one ``--FORMAT FILE`` flag per format in the registry
+(:data:`cartonist.exchange.FORMATS`), so a newly registered format gets its
+flag here without a change. ``--layers`` (a preset or a TOML/JSON layer map)
+and ``--paper`` (PDF page layout) go to every renderer that takes them.
+
+Every path is checked before anything is rendered, every file is rendered
+before any is written, and then all are put in place together through
+temporary files: a bad path, an unreadable design or a failed write ends with
+one line on stderr, exit code 2, and no file written or changed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from ..cli import EXIT_OK, UsageError
+
+
+def layers_arg(text: str):
+    """argparse type for ``--layers``: a preset name or a .toml/.json file."""
+    from ..exchange.layers import load_layers
+
+    try:
+        return load_layers(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def paper_arg(text: str) -> str:
+    """argparse type for ``--paper``."""
+    from ..exchange.pdf import PAPERS
+
+    key = text.strip().lower()
+    if key not in PAPERS:
+        raise argparse.ArgumentTypeError(f"unknown paper {text!r}; choose from {', '.join(PAPERS)}")
+    return key
+
+
+def add_render_options(parser) -> None:
+    """``--layers`` and ``--paper``, shared with ``generate``."""
+    parser.add_argument("--layers", type=layers_arg, default=None, metavar="MAP",
+                        help="layer map: 'default', 'inventor', or a .toml/.json file")
+    parser.add_argument("--paper", type=paper_arg, default=None, metavar="PAPER",
+                        help="PDF page: fit (one page, the default), a4 or letter (tiled)")
+
+
+def render_options(args) -> dict:
+    return {"layers": args.layers, "paper": args.paper}
+
+
+def output_path(text: str, flag: str) -> Path:
+    """Check that ``text`` names a file that can be created in an existing folder."""
+    if not text or not text.strip():
+        raise UsageError(f"{flag}: empty file name")
+    p = Path(text)
+    if p.is_dir() or text.endswith(("/", os.sep)):
+        raise UsageError(f"{flag}: {p} is a folder, not a file")
+    parent = p.parent
+    if not parent.exists():
+        raise UsageError(f"{flag}: folder {parent} does not exist")
+    if not parent.is_dir():
+        raise UsageError(f"{flag}: {parent} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise UsageError(f"{flag}: cannot write in folder {parent}")
+    if p.exists() and not p.is_file():
+        raise UsageError(f"{flag}: {p} exists and is not a regular file")
+    return p
+
+
+def run(args) -> int:
+    from ..design import load_design
+    from ..exchange import FORMATS, options_for, render, write_many
+    from ..pattern import build_pattern
+
+    targets: dict[str, Path] = {}
+    seen: dict[Path, str] = {}
+    design_file = Path(args.design).resolve()
+    for fmt in FORMATS:
+        text = getattr(args, f"file_{fmt}", None)
+        if text is None:
+            continue
+        p = output_path(text, f"--{fmt}")
+        key = p.resolve()
+        if key in seen:
+            raise UsageError(f"--{seen[key]} and --{fmt} both write {p}")
+        if key == design_file:
+            raise UsageError(f"--{fmt}: {p} is the design file itself")
+        seen[key] = fmt
+        targets[fmt] = p
+    if not targets:
+        raise UsageError("nothing to export: give at least one of " + ", ".join(f"--{f} FILE" for f in FORMATS))
+
+    pattern = build_pattern(load_design(args.design))
+    opts = render_options(args)
+    payload = {path: render(fmt, pattern, **options_for(fmt, opts)) for fmt, path in targets.items()}
+    try:
+        write_many(payload)
+    except OSError as e:
+        where = f" {e.filename}" if getattr(e, "filename", None) else ""
+        raise UsageError(f"cannot write{where}: {e.strerror or e}; nothing was written") from None
+    print("wrote " + ", ".join(str(p) for p in payload))
+    return EXIT_OK
+
+
+def register(sub) -> None:
+    from ..exchange import FORMATS  # the registry only; no format module is imported
+
+    e = sub.add_parser("export", help="write a design.json's dieline in chosen formats",
+                       description="Write the dieline of a design.json in the formats given, each to its own file.")
+    e.add_argument("design", help="path to design.json")
+    for fmt in FORMATS:
+        e.add_argument(f"--{fmt}", metavar="FILE", dest=f"file_{fmt}", default=None,
+                       help=f"write the {fmt.upper()} file to FILE")
+    add_render_options(e)
+    e.set_defaults(func=run)
