@@ -132,3 +132,14 @@ def test_every_line_drawing_writer_uses_the_map(tmp_path):
     svg = render("svg", pattern, layers=lm).decode()
     assert re.search(r'inkscape:label="KNIFE_23MM"[^>]*stroke="#123456"', svg)
     assert set(FORMATS) >= {"svg", "dxf", "pdf", "cf2", "fold"}
+
+
+def test_the_readme_example_map_loads(tmp_path):
+    from pathlib import Path
+
+    readme = (Path(__file__).parent.parent / "README.md").read_text()
+    block = re.search(r"```toml\n(.*?)```", readme, re.S).group(1)
+    (tmp_path / "m.toml").write_text(block)
+    m = load_layers(str(tmp_path / "m.toml"))
+    assert m[LineKind.CUT].name == "KNIFE" and m[LineKind.CREASE].name == "CREASE_2PT"
+    assert m[LineKind.CUT].aci == 1 and m[LineKind.CREASE].cf2_type == 2

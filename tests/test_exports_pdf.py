@@ -156,3 +156,12 @@ def test_pdf_legend_follows_the_layer_map(tuck):
 def test_unknown_paper_is_refused(tuck):
     with pytest.raises(ValueError, match="unknown paper"):
         render("pdf", tuck, paper="a3")
+
+
+def test_sheets_too_large_for_pdf_are_refused_with_a_hint():
+    big = synthesize((1800, 1200, 900), seed=1)
+    with pytest.raises(ValueError, match="200 inch"):
+        render("pdf", big)
+    assert 400 < tiling(big, "a4").count <= 1000  # tiling still works
+    with pytest.raises(ValueError, match="more than 1000"):
+        render("pdf", synthesize((3000, 2500, 2000), seed=1), paper="letter")

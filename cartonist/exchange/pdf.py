@@ -46,6 +46,8 @@ INFO_WIDTH = 180.0  # mm the title block needs
 LINE_WIDTH = 0.25  # mm, dieline strokes
 BAR_HEIGHT = 1.5  # mm, scale bars
 GREY = Color(0.45, 0.45, 0.45)
+MAX_PAGE = 5080.0  # mm: 200 inches, the largest page PDF viewers are required to handle
+MAX_TILES = 1000
 
 
 @dataclass(frozen=True)
@@ -75,6 +77,9 @@ def tiling(pattern: Pattern, paper: str) -> Tiling:
     key = _paper(paper)
     if PAPERS[key] is None:
         w, h = sheet_size(pattern)
+        if max(w, h) > MAX_PAGE:
+            raise ValueError(f"the {w:.0f} x {h:.0f} mm sheet is larger than the {MAX_PAGE:.0f} mm (200 inch) "
+                             "PDF page limit; tile it with paper a4 or letter")
         return Tiling((w, h), (w, h), 1, 1)
     sw, sh = sheet_size(pattern, margin=0.0)
     best = None
@@ -84,6 +89,8 @@ def tiling(pattern: Pattern, paper: str) -> Tiling:
         cols, rows = math.ceil(sw / tw - 1e-9), math.ceil(sh / th - 1e-9)
         if best is None or cols * rows < best.count:
             best = Tiling(page, (tw, th), cols, rows)
+    if best.count > MAX_TILES:
+        raise ValueError(f"the {sw:.0f} x {sh:.0f} mm sheet needs {best.count} {key} pages, more than {MAX_TILES}")
     return best
 
 
