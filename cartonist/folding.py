@@ -4,7 +4,11 @@ The sequence follows the paper (section 3.2): a breadth-first traversal of the
 panel tree rooted at the bottom face, refined per mechanism:
 
 * gluing tabs and dust flaps fold (to 90 degrees) just before the face they
-  hang on, so they ride into place with it;
+  hang on, so they ride into place with it, when their hinge is parallel to
+  that face's own crease; otherwise riding along would sweep them sideways
+  through the walls (the collision check finds this), so they fold just after
+  the face stands (a bottom lid's dust flaps always ride in, sliding within the
+  bottom's plane, so they end inside it);
 * a tuck lid closes last: its tuck is first folded *past* square (90 + delta,
   see ``TuckAndTongue.tuck_overfold``) so its tip clears the wall it slides
   down, the lid closes over the dust flaps, then the tuck settles back to
@@ -303,13 +307,37 @@ def folding_sequence(pattern: Pattern) -> FoldSequence:
         if ids:
             steps.append(FoldStep(label, kind, tuple(Rotation(i, start, end) for i in ids)))
 
-    def prefold(host: int) -> None:
-        tabs = of_role(host, "glue_tab")
-        flaps = of_role(host, "dust_flap")
-        add(f"glue tab on {panels[host].name}", "glue_tab", tabs, 0.0, 90.0)
-        add(f"dust flap on {panels[host].name}", "tuck_and_tongue", flaps, 0.0, 90.0)
-
+    v = pat.vertices
     root = pat.root
+
+    def parallel_to_crease(i: int, host: int) -> bool:
+        """Is panel i's hinge parallel to its host's own crease?"""
+        if panels[host].crease is None:
+            return True
+        a, b = (v[j] for j in panels[i].crease)
+        c, d = (v[j] for j in panels[host].crease)
+        u, w = b - a, d - c
+        return abs(u[0] * w[1] - u[1] * w[0]) <= 1e-9 * np.linalg.norm(u) * np.linalg.norm(w)
+
+    def rides_in(i: int, host: int) -> bool:
+        # a dust flap of the fixed root lid must end inside it: it rides in with
+        # its wall (sliding within the lid's plane) whatever the wall's crease
+        if panels[i].role == "dust_flap" and panels[i].face == panels[root].face:
+            return True
+        return parallel_to_crease(i, host)
+
+    def flaps_of(host: int, before: bool) -> None:
+        """Tabs and dust flaps on ``host``: those whose hinge is parallel to the
+        host's crease ride in folded (before=True); the others would sweep
+        sideways through the walls, so they fold once the host stands."""
+        when = "before" if before else "after"
+        for role, kind, label in (("glue_tab", "glue_tab", "glue tab"), ("dust_flap", "tuck_and_tongue", "dust flap")):
+            ids = [i for i in of_role(host, role) if rides_in(i, host) == before]
+            add(f"{label} on {panels[host].name} ({when})", kind, ids, 0.0, 90.0)
+
+    def prefold(host: int) -> None:
+        flaps_of(host, True)
+
     trunk = [i for i, p in enumerate(panels) if p.is_trunk]  # BFS order
     prefold(root)
     if root in lid_of_mech:  # a bottom lid: its tuck stands up before its wall arrives
@@ -328,6 +356,7 @@ def folding_sequence(pattern: Pattern) -> FoldSequence:
             add(f"tongue over {panels[f].name}", "tuck_and_tongue", tongue, 0.0, 90.0)
         else:
             add(f"fold {panels[f].name}", "trunk", [f], 0.0, 90.0)
+        flaps_of(f, False)
     if root in lid_of_mech:
         tongue = [i for i, p in enumerate(panels) if p.role == "tongue" and p.mechanism == lid_of_mech[root]]
         add(f"tongue over {panels[root].name}", "tuck_and_tongue", tongue, 0.0, 90.0)
@@ -358,21 +387,31 @@ def find_collision(seq: FoldSequence, samples_per_step: int = 6) -> Collision | 
 
     Each step is sampled at ``samples_per_step`` interior times and at its end.
     Each panel is offset along its own normal by its layer (see
-    :attr:`FoldSequence.layers`) times ``1e-4`` of the largest box dimension,
-    so flaps stacked on a face are parallel, not coplanar; and it is inset by
-    twice that, so panels meeting at a corner point do not count. Two panels
-    collide when each crosses the other's plane by more than a quarter of the
-    offset and their crossing segments overlap on the line where the planes
-    meet. Panels joined by a crease are not compared.
+    :attr:`FoldSequence.layers`) times ``eps = 1e-4`` of the largest box
+    dimension, so flaps stacked on a face are parallel, not coplanar, and is
+    inset by ``eps / 2``, so a stacked flap cannot slip unseen under the edge of
+    a panel standing on that face. Two panels collide when each crosses the
+    other's plane by more than ``eps / 4`` and their crossing segments overlap
+    by more than ``8 eps`` times the deeper of their layers on the line where
+    the planes meet (less is the sliver where two tapered flaps stacked on
+    neighbouring faces meet at a corner), or when between two samples one
+    passes wholly through the other. Panels joined by a crease are not compared.
     """
     pat = seq.pattern
     n = len(pat.panels)
     if n < 2 or not seq.steps:
         return None
+    # a panel and its parent share a crease: the child passes through the
+    # parent exactly when it turns beyond flat-folded (|angle| > 180 degrees)
+    for k, st in enumerate(seq.steps):
+        for r in st.rotations:
+            if max(abs(r.start), abs(r.end)) > 180.0 + 1e-9 and pat.panels[r.panel].parent is not None:
+                t = k + (min(1.0, (180.0 - abs(r.start)) / abs(r.end - r.start)) if abs(r.start) <= 180 else 0.0)
+                return Collision(k, float(t), (pat.panels[r.panel].name, pat.panels[pat.panels[r.panel].parent].name), st.label)
     eps = 1e-4 * pat.dims.largest
     margin = eps / 4
     layers = seq.layers
-    outlines = [inset(pat.panel_outline(i, 4), 2 * eps) for i in range(n)]
+    outlines = [inset(pat.panel_outline(i, 4), eps / 2) for i in range(n)]
     width = max(len(o) for o in outlines)
     local = np.zeros((n, width, 4))
     for i, o in enumerate(outlines):
@@ -436,8 +475,9 @@ def find_collision(seq: FoldSequence, samples_per_step: int = 6) -> Collision | 
         na, nb = len(outlines[a]), len(outlines[b])
         if kind == 0:
             j = where[(t, q)]
+            sliver = 8 * eps * max(1, abs(layers[a]), abs(layers[b]))
             found = _overlap_on_cut_line(world[t, a, :na], world[t, b, :nb], da_g[j, :na], db_g[j, :nb],
-                                         normal[t, a], normal[t, b], margin)
+                                         normal[t, a], normal[t, b], sliver)
         else:
             found = any(_overlap_seen_along(world[u, a, :na], world[u, b, :nb], normal[u, b]) for u in (t - 1, t))
         if found:
@@ -517,7 +557,7 @@ def _inside(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
     return (cond & (x < xc)).sum(axis=1) % 2 == 1
 
 
-def _overlap_on_cut_line(pa, pb, da, db, na, nb, margin: float) -> bool:
+def _overlap_on_cut_line(pa, pb, da, db, na, nb, sliver: float) -> bool:
     """Do the parts of A and B that cross each other's planes overlap?"""
     u = np.cross(na, nb)
     norm = np.linalg.norm(u)
@@ -526,6 +566,6 @@ def _overlap_on_cut_line(pa, pb, da, db, na, nb, margin: float) -> bool:
     u /= norm
     for a0, a1 in _intervals(pa, da, u):
         for b0, b1 in _intervals(pb, db, u):
-            if min(a1, b1) - max(a0, b0) > 4 * margin:
+            if min(a1, b1) - max(a0, b0) > sliver:
                 return True
     return False
