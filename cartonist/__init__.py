@@ -12,4 +12,25 @@ __version__ = "0.1.0"
 __all__ = [
     "Dims", "DimensionError", "parse_dims", "Design", "DesignError", "MechanismSpec", "load_design",
     "Pattern", "build_pattern", "SynthesisError", "synthesize", "__version__",
+    "assembly",
 ]
+
+# Loaded on first use: build123d and the OCP viewer take seconds to import.
+_LAZY = {
+    "assembly": ("cartonist.geometry.assembly", "assembly"),
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        from importlib import import_module
+
+        module, attr = _LAZY[name]
+        value = getattr(import_module(module), attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

@@ -28,6 +28,8 @@ _TABLE: dict[str, tuple[str, str, str]] = {
     "pdf": ("pdf", "pdf_bytes", "pattern.pdf"),
     "cf2": ("cf2", "cf2_bytes", "pattern.cf2"),
     "fold": ("fold", "fold_bytes", "pattern.fold"),
+    "step": ("step", "step_bytes", "folded.step"),
+    "step-flat": ("step", "flat_step_bytes", "flat.step"),
 }
 
 FORMATS: tuple[str, ...] = tuple(_TABLE)
