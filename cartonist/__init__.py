@@ -12,12 +12,14 @@ __version__ = "0.1.0"
 __all__ = [
     "Dims", "DimensionError", "parse_dims", "Design", "DesignError", "MechanismSpec", "load_design",
     "Pattern", "build_pattern", "SynthesisError", "synthesize", "__version__",
-    "assembly",
+    "assembly", "show", "animate_fold",
 ]
 
 # Loaded on first use: build123d and the OCP viewer take seconds to import.
 _LAZY = {
     "assembly": ("cartonist.geometry.assembly", "assembly"),
+    "show": ("cartonist.viewer", "show"),
+    "animate_fold": ("cartonist.viewer", "animate_fold"),
 }
 
 
