@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .box import FACES, face_corners, face_frame, face_size
 from .outline import is_simple
 from .pattern import Pattern, apply
 
@@ -107,74 +106,68 @@ def check_closed(pattern: Pattern) -> list[Check]:
     from .geometry.occ import area as occ_area
     from .geometry.occ import face_from_outline, uncovered_area
 
-    dims = pattern.dims
+    solid = pattern.solid
     tol = pattern.tol
     off_face, orient, rigid = [], [], []
-    per_face: dict[str, list[int]] = {f: [] for f in FACES}
+    per_face: dict[str, list[int]] = {f: [] for f in solid.names}
     all_pts = []
     for i, p in enumerate(pattern.panels):
         m = pattern.motions[i]
         r = m[:3, :3]
         if np.abs(r.T @ r - np.eye(3)).max() > 1e-9 or abs(np.linalg.det(r) - 1) > 1e-9:
             rigid.append(p.name)
-        origin, u, w, n = face_frame(p.face, dims)
+        if not solid.has(p.face):
+            off_face.append(f"{p.name} (on {p.face}, which the target lacks)")
+            continue
+        origin, u, w, n = solid.frame(p.face)
         if np.abs(r[:, 2] - n).max() > 1e-9:
             orient.append(p.name)
         pts = apply(m, pattern.panel_outline(i, 16))
         all_pts.append(pts)
-        rel = pts - origin
-        su, sv = face_size(p.face, dims)
-        s, t, h = rel @ u, rel @ w, rel @ n
-        if (np.abs(h).max() > tol or s.min() < -tol or t.min() < -tol or s.max() > su + tol or t.max() > sv + tol):
+        if not all(solid.contains_point_on_face(p.face, q, tol) for q in pts):
             off_face.append(f"{p.name} (on {p.face})")
         per_face[p.face].append(i)
     out = [
         _check("closed: panel motions are rigid", rigid),
-        _check("closed: every panel lies in its box face's rectangle", off_face),
+        _check("closed: every panel lies on its target face, inside its outline", off_face),
         _check("closed: printed side of every panel faces outward", orient),
     ]
     trunk_bad = []
     for i, p in enumerate(pattern.panels):
-        if not p.is_trunk:
+        if not p.is_trunk or not solid.has(p.face):
             continue
         got = apply(pattern.motions[i], pattern.panel_points(i))
-        want = face_corners(p.face, dims)
-        for c in want:
-            if np.linalg.norm(got - c, axis=1).min() > tol:
-                trunk_bad.append(p.name)
-                break
-        for g in got:
-            if not _on_rect(g, p.face, dims, tol):
-                trunk_bad.append(p.name)
-                break
-    out.append(_check("closed: each trunk face coincides with its box face", trunk_bad))
+        want = solid.face(p.face)
+        if (any(np.linalg.norm(got - c, axis=1).min() > tol for c in want)
+                or any(np.linalg.norm(want - g, axis=1).min() > tol and not solid.contains_point_on_face(p.face, g, tol)
+                       for g in got)):
+            trunk_bad.append(p.name)
+    out.append(_check("closed: each trunk face coincides with its target face", trunk_bad))
     uncovered = []
-    for f in FACES:
-        origin, u, w, n = face_frame(f, dims)
-        su, sv = face_size(f, dims)
-        target = face_from_outline(np.array([(0, 0), (su, 0), (su, sv), (0, sv)], float), (0, 0, 0, 0))
+    for f in solid.names:
+        if f in pattern.design.open_faces:
+            continue  # an open container: only the faces that remain are checked
+        origin, u, w, n = solid.frame(f)
+        target = face_from_outline(solid.polygon_2d(f), (0,) * len(solid.face(f)))
         faces = []
         for i in per_face[f]:
             pts3 = apply(pattern.motions[i], pattern.panel_points(i)) - origin
             faces.append(face_from_outline(np.column_stack([pts3 @ u, pts3 @ w]), pattern.panels[i].bulges))
         gap = uncovered_area(target, faces)
-        if gap > max(tol * tol, 1e-9 * dims.largest ** 2):
+        if gap > max(tol * tol, 1e-9 * solid.size ** 2):
             uncovered.append(f"{f}: {gap:.3g} mm2 uncovered of {occ_area(target):.6g}")
     out.append(_check("closed: the panels on each face cover it completely", uncovered))
-    pts = np.vstack(all_pts)
+    lo_want, hi_want = solid.bbox
+    if pattern.design.open_faces:  # the rim of an open container bounds it
+        kept = [c for f, c in zip(solid.names, solid.corners) if f not in pattern.design.open_faces]
+        lo_want, hi_want = np.vstack(kept).min(axis=0), np.vstack(kept).max(axis=0)
+    pts = np.vstack(all_pts) if all_pts else np.zeros((1, 3))
     lo, hi = pts.min(axis=0), pts.max(axis=0)
-    want = np.array(dims.as_tuple())
-    bbox = [] if (np.abs(lo).max() <= tol and np.abs(hi - want).max() <= tol) else [
+    size = " x ".join(f"{x:g}" for x in np.round(hi_want - lo_want, 6))
+    bbox = [] if (np.abs(lo - lo_want).max() <= tol and np.abs(hi - hi_want).max() <= tol) else [
         f"folded bounding box {np.round(lo, 6).tolist()}..{np.round(hi, 6).tolist()}"]
-    out.append(_check(f"closed: folded bounding box is {dims} mm", bbox))
+    out.append(_check(f"closed: folded bounding box is {size} mm", bbox))
     return out
-
-
-def _on_rect(p, face, dims, tol) -> bool:
-    origin, u, w, n = face_frame(face, dims)
-    su, sv = face_size(face, dims)
-    rel = p - origin
-    return abs(rel @ n) <= tol and -tol <= rel @ u <= su + tol and -tol <= rel @ w <= sv + tol
 
 
 def check_folding(pattern: Pattern) -> list[Check]:

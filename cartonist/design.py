@@ -30,9 +30,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
-from .box import ADJACENT_PAIRS, FACES, OPPOSITE, Dims, DimensionError, neighbours
+from .box import FACES, OPPOSITE, Dims, DimensionError
 from .mechanisms import REGISTRY, Mechanism, Site, mechanism_class
-from .nets import classify, is_spanning_tree
+from .nets import classify
 
 FORMAT = "cartonist-design"
 VERSION = 1
@@ -80,24 +80,46 @@ class Design:
     seed: int | None = field(default=None, compare=False)
 
     @property
+    def solid(self):
+        """The solid the carton closes onto: the L x W x H box."""
+        from .solid import Solid
+
+        return Solid.box(self.dims)
+
+    @property
+    def open_faces(self) -> tuple[str, ...]:
+        """Faces left open (none for a closed box)."""
+        return ()
+
+    @property
+    def root_face(self) -> str:
+        """The face that stays put while folding: the bottom, or the face the
+        bottom's 123-lock hangs from when the bottom is replaced."""
+        if "bottom" not in self.deleted_faces:
+            return "bottom"
+        return next(b if a == "bottom" else a for a, b in self.creases if "bottom" in (a, b))
+
+    @property
     def net(self) -> int:
         return classify(self.creases)
 
     @property
     def deleted_faces(self) -> tuple[str, ...]:
-        return tuple(f for m in self.mechanisms for f in m.bind(self.dims).deleted_faces())
+        return tuple(f for m in self.mechanisms for f in self.bind(m).deleted_faces())
 
     def bound(self) -> list[Mechanism]:
-        return [m.bind(self.dims) for m in self.mechanisms]
+        return [self.bind(m) for m in self.mechanisms]
 
     # -- validation ------------------------------------------------------
     def problems(self) -> list[str]:
         """Everything wrong with the design (empty when it is valid)."""
         out: list[str] = []
-        if not is_spanning_tree(self.creases):
-            return ["creases: must be 5 pairs of adjacent faces forming a spanning tree"]
+        solid = self.solid
+        faces = [f for f in solid.names if f not in self.open_faces]
+        if not _spans(self.creases, faces, solid):
+            return [f"creases: must be {len(faces) - 1} pairs of adjacent faces forming a spanning tree"]
         tree = {frozenset(c) for c in self.creases}
-        degree = {f: sum(1 for c in tree if f in c) for f in FACES}
+        degree = {f: sum(1 for c in tree if f in c) for f in faces}
         covered: dict[frozenset, int] = {}
         deleted: list[str] = []
         openings = 0
@@ -106,13 +128,13 @@ class Design:
             if m.type not in REGISTRY:
                 out.append(f"mechanisms[{i}]: unknown type {m.type!r}")
                 continue
-            if m.face not in FACES or m.edge not in FACES or m.edge not in neighbours(m.face):
-                out.append(f"{where}: face and edge must be two adjacent box faces")
+            mech = self.bind(m)
+            if not (solid.has(m.face) and solid.has(m.edge)) or mech.site.wall(m.face, m.edge) not in solid.neighbours(m.face):
+                out.append(f"{where}: face and edge must be two adjacent faces")
                 continue
-            mech = m.bind(self.dims)
             if mech.opening:
                 openings += 1
-                if degree[m.face] != 1:
+                if degree.get(m.face) != 1:
                     out.append(f"{where}: an opening needs a face with exactly one crease")
                 elif m.type == "tuck_and_tongue" and frozenset((m.face, OPPOSITE[m.edge])) not in tree:
                     out.append(f"{where}: the lid's hinge (towards {OPPOSITE[m.edge]}) must be its crease")
@@ -121,13 +143,17 @@ class Design:
             for seam in mech.seams():
                 covered[seam] = covered.get(seam, 0) + 1
             deleted.extend(mech.deleted_faces())
-            out.extend(f"{where}: {v}" for v in mech.violations(m.param_dict))
-        if openings == 0:
+            try:
+                out.extend(f"{where}: {v}" for v in mech.violations(m.param_dict))
+            except ValueError as e:  # the site lacks an edge the mechanism needs
+                out.append(f"{where}: {e}")
+        if openings == 0 and not self.open_faces:
             out.append("mechanisms: at least one opening mechanism (tuck_and_tongue or lock_123) is required")
         if len(set(deleted)) != len(deleted):
             out.append("mechanisms: a face is replaced by two 123-locks")
-        seams = {frozenset(p) for p in ADJACENT_PAIRS if frozenset(p) not in tree}
-        seams |= {frozenset((f, g)) for f in deleted for g in neighbours(f)}
+        gone = set(self.open_faces)
+        seams = {frozenset(p) for p in solid.adjacent_pairs if frozenset(p) not in tree and not (set(p) & gone)}
+        seams |= {frozenset((f, g)) for f in deleted for g in solid.neighbours(f)}
         for seam in sorted(seams, key=sorted):
             n = covered.get(seam, 0)
             if n != 1:
@@ -136,12 +162,15 @@ class Design:
         for seam in covered:
             if seam not in seams:
                 a, b = sorted(seam)
-                out.append(f"seam {a}/{b} is a crease but a mechanism closes it")
-        hosts = [(m.face, m.edge) for m in self.mechanisms if m.type == "glue_tab"]
-        for f, e in hosts:
-            if f in deleted:
-                out.append(f"glue_tab on {f}/{e}: its face is replaced by a 123-lock")
+                out.append(f"seam {a}/{b} is a crease or an open edge but a mechanism closes it")
+        for m in self.mechanisms:
+            if m.type in ("glue_tab", "zigzag_tab") and m.face in deleted:
+                out.append(f"{m.type} on {m.face}/{m.edge}: its face is replaced by a 123-lock")
         return out
+
+    def bind(self, spec: MechanismSpec) -> Mechanism:
+        """The mechanism of ``spec`` at its site on this design's solid."""
+        return spec.bind(self.dims)
 
     def validate(self) -> "Design":
         bad = self.problems()
@@ -189,6 +218,10 @@ class Design:
             raise DesignError(f"not a Cartonist design (format must be {FORMAT!r})")
         if data.get("version") != VERSION:
             raise DesignError(f"unsupported design version {data.get('version')!r}; this Cartonist reads version {VERSION}")
+        if "target" in data:  # a retargeted design: rebuilt from its source and target
+            from .retarget import from_retarget_dict
+
+            return from_retarget_dict(data)
         allowed = {"format", "version", "dims", "seed", "net", "creases", "mechanisms"}
         extra = set(data) - allowed
         if extra:
@@ -242,6 +275,32 @@ class Design:
         except (json.JSONDecodeError, RecursionError) as e:
             raise DesignError(f"design is not valid JSON: {e}") from None
         return cls.from_dict(data)
+
+
+def _spans(creases, faces, solid) -> bool:
+    """Do ``creases`` form a spanning tree of ``faces``, each pair adjacent on ``solid``?"""
+    creases = list(creases)
+    if len(creases) != len(faces) - 1:
+        return False
+    parent = {f: f for f in faces}
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for c in creases:
+        if len(c) != 2:
+            return False
+        a, b = c
+        if a not in parent or b not in parent or a == b or b not in solid.neighbours(a):
+            return False
+        ra, rb = find(a), find(b)
+        if ra == rb:
+            return False
+        parent[ra] = rb
+    return True
 
 
 def load_design(path) -> Design:

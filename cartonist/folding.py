@@ -31,6 +31,7 @@ not counted.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -280,8 +281,34 @@ def _mech_kind(pattern: Pattern, i: int) -> str:
     return "trunk" if p.mechanism is None else pattern.design.mechanisms[p.mechanism].type
 
 
+#: planning options tried for retargeted cartons, fewest changes first:
+#: (top dust flaps just before their lid closes, split pieces fold before their
+#: wall rises, the tongue leans out of the lid's way, the tuck folds further past square)
+STRATEGIES = tuple(sorted(itertools.product((False, True), repeat=4), key=lambda s: (sum(s), s)))
+
+
 def folding_sequence(pattern: Pattern) -> FoldSequence:
-    """The folding sequence of ``pattern`` (deterministic)."""
+    """The folding sequence of ``pattern`` (deterministic).
+
+    A cuboid design gets the default plan (synthesis rejects the rare design
+    whose default plan collides). A retargeted design, whose faces may be split
+    into pieces, gets the first of :data:`STRATEGIES` that folds without
+    collisions, or the default plan when none does (the audit then reports it).
+    """
+    if not getattr(pattern.design, "target", None):
+        return _plan(pattern, False, False)
+    first = None
+    for options in STRATEGIES:
+        seq = _plan(pattern, *options)
+        first = first or seq
+        if find_collision(seq) is None and not misplaced_panels(seq):
+            return seq
+    return first
+
+
+def _plan(pattern: Pattern, late_dust_flaps: bool = False, early_pieces: bool = False,
+          lean_tongue: bool = False, more_overfold: bool = False) -> FoldSequence:
+    """One folding plan; see :func:`folding_sequence`."""
     pat = pattern
     panels = pat.panels
     design = pat.design
@@ -331,9 +358,13 @@ def folding_sequence(pattern: Pattern) -> FoldSequence:
         host's crease ride in folded (before=True); the others would sweep
         sideways through the walls, so they fold once the host stands."""
         when = "before" if before else "after"
-        for role, kind, label in (("glue_tab", "glue_tab", "glue tab"), ("dust_flap", "tuck_and_tongue", "dust flap")):
-            ids = [i for i in of_role(host, role) if rides_in(i, host) == before]
-            add(f"{label} on {panels[host].name} ({when})", kind, ids, 0.0, 90.0)
+        for role, kind, label in (("glue_tab", "glue_tab", "glue tab"), ("zigzag_tab", "glue_tab", "zig-zag tab"),
+                                  ("dust_flap", "tuck_and_tongue", "dust flap")):
+            ids = [i for i in of_role(host, role) if rides_in(i, host) == before
+                   and not (late_dust_flaps and role == "dust_flap" and panels[i].face != panels[root].face)]
+            if ids:  # one step per host and role, each panel to its own fold angle
+                steps.append(FoldStep(f"{label} on {panels[host].name} ({when})", kind,
+                                      tuple(Rotation(i, 0.0, panels[i].fold_angle) for i in ids)))
 
     def prefold(host: int) -> None:
         flaps_of(host, True)
@@ -341,32 +372,66 @@ def folding_sequence(pattern: Pattern) -> FoldSequence:
     trunk = [i for i, p in enumerate(panels) if p.is_trunk]  # BFS order
     prefold(root)
     if root in lid_of_mech:  # a bottom lid: its tuck stands up before its wall arrives
-        add(f"tuck on {panels[root].name}", "tuck_and_tongue", of_role(root, "tuck"), 0.0, 90.0)
+        for i in of_role(root, "tuck"):
+            add(f"tuck on {panels[root].name}", "tuck_and_tongue", [i], 0.0, panels[i].fold_angle)
     order = [i for i in trunk if i != root and i not in lid_of_mech] + [i for i in trunk if i != root and i in lid_of_mech]
+    solid = pat.solid
+
+    def piece_of_parent(i: int) -> bool:
+        q = panels[i].parent
+        return q is not None and solid.source_of(panels[q].face) == solid.source_of(panels[i].face)
+
+    done: set[int] = set()
     for f in order:
+        if f in done:
+            continue
+        if early_pieces:  # the pieces hanging on f (an L-step, a rounded corner) take shape first
+            chain, todo = [], [i for i in order if panels[i].parent == f and piece_of_parent(i)]
+            while todo:
+                c = todo.pop(0)
+                chain.append(c)
+                todo.extend(i for i in order if panels[i].parent == c and piece_of_parent(i))
+            for c in chain:
+                prefold(c)
+                add(f"fold {panels[c].name} (before {panels[f].name})", "trunk", [c], 0.0, panels[c].fold_angle)
+                flaps_of(c, False)
+                done.add(c)
         prefold(f)
         if f in lid_of_mech:
+            if late_dust_flaps:  # the lid's dust flaps fold last, just before it closes
+                flaps = [i for i, p in enumerate(panels) if p.role == "dust_flap" and p.mechanism == lid_of_mech[f]]
+                if flaps:
+                    steps.append(FoldStep(f"dust flaps under {panels[f].name}", "tuck_and_tongue",
+                                          tuple(Rotation(i, 0.0, panels[i].fold_angle) for i in flaps)))
             spec = design.mechanisms[lid_of_mech[f]]
-            delta = spec.bind(pat.dims).tuck_overfold(spec.param_dict)
+            delta = design.bind(spec).tuck_overfold(spec.param_dict) + (15.0 if more_overfold else 0.0)
             tuck = of_role(f, "tuck")
-            add(f"tuck on {panels[f].name} (past square)", "tuck_and_tongue", tuck, 0.0, 90.0 + delta)
-            add(f"close {panels[f].name}", "trunk", [f], 0.0, 90.0)
-            add(f"tuck into {panels[tuck[0]].face}", "tuck_and_tongue", tuck, 90.0 + delta, 90.0)
+            square = panels[tuck[0]].fold_angle
             tongue = [i for i, p in enumerate(panels) if p.role == "tongue" and p.mechanism == lid_of_mech[f]]
-            add(f"tongue over {panels[f].name}", "tuck_and_tongue", tongue, 0.0, 90.0)
+            lean = -45.0 if lean_tongue and tongue else 0.0
+            if lean:
+                add(f"tongue leans out of {panels[f].name}'s way", "tuck_and_tongue", tongue, 0.0, lean)
+            add(f"tuck on {panels[f].name} (past square)", "tuck_and_tongue", tuck, 0.0, square + delta)
+            add(f"close {panels[f].name}", "trunk", [f], 0.0, panels[f].fold_angle)
+            add(f"tuck into {panels[tuck[0]].face}", "tuck_and_tongue", tuck, square + delta, square)
+            for i in tongue:
+                add(f"tongue over {panels[f].name}", "tuck_and_tongue", [i], lean, panels[i].fold_angle)
         else:
-            add(f"fold {panels[f].name}", "trunk", [f], 0.0, 90.0)
+            add(f"fold {panels[f].name}", "trunk", [f], 0.0, panels[f].fold_angle)
         flaps_of(f, False)
     if root in lid_of_mech:
         tongue = [i for i, p in enumerate(panels) if p.role == "tongue" and p.mechanism == lid_of_mech[root]]
-        add(f"tongue over {panels[root].name}", "tuck_and_tongue", tongue, 0.0, 90.0)
+        for i in tongue:
+            add(f"tongue over {panels[root].name}", "tuck_and_tongue", [i], 0.0, panels[i].fold_angle)
     for mi, m in enumerate(design.mechanisms):
         if m.type != "lock_123":
             continue
         flaps = [i for i, p in enumerate(panels) if p.mechanism == mi]
         for role, label in (("lock_female", "female"), ("lock_side", "sides"), ("lock_male", "male")):
             ids = [i for i in flaps if panels[i].role == role]
-            add(f"123-lock {label} on {m.face}: {names(ids)}", "lock_123", ids, 0.0, 90.0)
+            if ids:
+                steps.append(FoldStep(f"123-lock {label} on {m.face}: {names(ids)}", "lock_123",
+                                      tuple(Rotation(i, 0.0, panels[i].fold_angle) for i in ids)))
     seq = FoldSequence(pat, tuple(steps))
     _check_complete(seq)
     return seq

@@ -18,7 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
-from .box import FACES, Dims, edge_index, face_corners, face_frame, face_size
+from .box import Dims, face_corners
 from .design import Design
 from .outline import outline_area, sample_outline
 
@@ -82,8 +82,13 @@ class Pattern:
         return self.design.dims
 
     @property
+    def solid(self):
+        """The target the carton closes onto (the box for cuboid designs)."""
+        return self.design.solid
+
+    @property
     def tol(self) -> float:
-        return 1e-6 * self.dims.largest
+        return 1e-6 * self.solid.size
 
     @property
     def root(self) -> int:
@@ -129,7 +134,8 @@ class Pattern:
         """Unique edges as ``(v0, v1, assignment, bulge, panel, other_panel)``.
 
         ``assignment`` is ``"B"`` for the outer cut, ``"C"`` for a slit (a cut
-        edge between two panels), ``"M"`` for a crease. ``bulge`` is relative
+        edge between two panels), ``"M"`` for a crease folding away from the
+        printed side and ``"V"`` for a reverse crease (a concave edge). ``bulge`` is relative
         to ``v0 -> v1`` and ``other_panel`` is -1 for boundary edges.
         """
         creases = {}
@@ -154,7 +160,7 @@ class Pattern:
             if j < 0:
                 kind = "B"
             elif key in creases:
-                kind = "M"
+                kind = "M" if self.panels[creases[key]].fold_angle >= 0 else "V"
             else:
                 kind = "C"
             out.append((a, b, kind, bulge, i, j))
@@ -162,7 +168,7 @@ class Pattern:
 
     def crease_segments(self) -> np.ndarray:
         """Flat crease segments, shape (k, 2, 2)."""
-        segs = [(self.vertices[a], self.vertices[b]) for a, b, kind, *_ in self.edges if kind == "M"]
+        segs = [(self.vertices[a], self.vertices[b]) for a, b, kind, *_ in self.edges if kind in "MV"]
         return np.array(segs).reshape(-1, 2, 2)
 
     @cached_property
@@ -257,61 +263,78 @@ def build_pattern(design: Design) -> Pattern:
 
 
 def _build(design: Design) -> Pattern:
-    dims = design.dims
+    """Unfold ``design.solid`` along the crease tree and hang the mechanisms on it."""
+    solid = design.solid
     mechs = design.bound()
-    deleted = {f for m in mechs for f in m.deleted_faces()}
-    trunk = [f for f in FACES if f not in deleted]
+    deleted = {f for m in mechs for f in m.deleted_faces()} | set(design.open_faces)
+    trunk = [f for f in solid.names if f not in deleted]
     tree = [c for c in design.creases if not (set(c) & deleted)]
-    root = "bottom" if "bottom" in trunk else next(
-        g for c in design.creases for f, g in (c, c[::-1]) if f == "bottom"
-    )
+    root = design.root_face
     adj: dict[str, list[str]] = {f: [] for f in trunk}
     for a, b in tree:
         adj[a].append(b)
         adj[b].append(a)
+    rank = {f: i for i, f in enumerate(solid.names)}
 
-    # 1. quarter-turn orientation of each trunk face in the flat (BFS from root)
-    quarter = {root: 0}
+    # 1. unfold the trunk faces, breadth first from the root
     parent_face: dict[str, str | None] = {root: None}
     order = [root]
     for f in order:
-        for g in sorted(adj[f], key=FACES.index):
-            if g in quarter:
-                continue
-            i, j = edge_index(f, g), edge_index(g, f)
-            quarter[g] = (quarter[f] + i + 2 - j) % 4
-            parent_face[g] = f
-            order.append(g)
+        for g in sorted(adj[f], key=rank.__getitem__):
+            if g not in parent_face:
+                parent_face[g] = f
+                order.append(g)
+    if len(order) != len(trunk):
+        raise AssertionError("the crease tree does not reach every face")  # validated earlier
+    unfold: dict[str, np.ndarray] = {}  # face -> flat corners (before the solve)
+    motion0: dict[str, np.ndarray] = {}
+    for f in order:
+        p = parent_face[f]
+        if p is None:
+            unfold[f] = solid.polygon_2d(f)
+            motion0[f] = _frame_motion(solid, f, unfold[f][0])
+            continue
+        i = solid.edge_index(p, f)
+        fp = unfold[p]
+        a, b = fp[i], fp[(i + 1) % len(fp)]
+        m = motion0[p] @ hinge_rotation(a, b, solid.fold_angle(p, f))
+        motion0[f] = m
+        inv = np.linalg.inv(m)
+        local = (solid.face(f) - m[:3, 3]) @ inv[:3, :3].T
+        unfold[f] = local[:, :2]
 
     # 2. vertex identities: corners, merged across creases
     vid: dict[tuple[str, int], int] = {}
     nverts = 0
     for f in order:
-        for c in range(4):
-            vid[(f, c)] = -1
-    for f in order:
+        k = len(unfold[f])
         p = parent_face[f]
         if p is not None:
-            i, j = edge_index(p, f), edge_index(f, p)
+            i, j = solid.edge_index(p, f), solid.edge_index(f, p)
+            kp = len(unfold[p])
             # p's edge i runs corner i -> i+1; f's edge j runs the other way
-            vid[(f, j)] = vid[(p, (i + 1) % 4)]
-            vid[(f, (j + 1) % 4)] = vid[(p, i)]
-        for c in range(4):
-            if vid[(f, c)] < 0:
+            vid[(f, j)] = vid[(p, (i + 1) % kp)]
+            vid[(f, (j + 1) % k)] = vid[(p, i)]
+        for c in range(k):
+            if (f, c) not in vid:
                 vid[(f, c)] = nverts
                 nverts += 1
 
     # 3. mechanism panels in their host-edge frames
-    tol = 1e-9 * dims.largest
+    tol = 1e-9 * solid.size
     edge_points: dict[tuple[str, int], list[tuple[float, int]]] = {}
     vectors: list[tuple[int, int, np.ndarray]] = []
-    mech_panels = []  # (spec index, PanelSpec, vertex ids, host face, host edge index, hinge ids)
+    mech_panels = []  # (mechanism index, PanelSpec, vertex ids, host face, crease ids, fold angle)
     for mi, mech in enumerate(mechs):
         for spec in mech.panels(design.mechanisms[mi].param_dict):
             host, nb = spec.host
-            k = edge_index(host, nb)
-            ell = face_size(host, dims)[k % 2]
-            r_local = rot(quarter[host] + k + 2)  # host-edge frame -> flat
+            k = solid.edge_index(host, nb)
+            fh = unfold[host]
+            kk = len(fh)
+            ea, eb = fh[k], fh[(k + 1) % kk]
+            ell = float(np.linalg.norm(eb - ea))
+            xa = (ea - eb) / ell  # frame x: from the edge's end corner to its start
+            r_local = np.column_stack([xa, [-xa[1], xa[0]]])  # host-edge frame -> flat
             ids = []
             for x, y in spec.outline.points:
                 if abs(y) <= tol:
@@ -319,7 +342,7 @@ def _build(design: Design) -> Pattern:
                     if abs(lam) <= tol:
                         ids.append(vid[(host, k)])
                     elif abs(lam - ell) <= tol:
-                        ids.append(vid[(host, (k + 1) % 4)])
+                        ids.append(vid[(host, (k + 1) % kk)])
                     else:
                         ids.append(nverts)
                         edge_points.setdefault((host, k), []).append((lam, nverts))
@@ -331,25 +354,29 @@ def _build(design: Design) -> Pattern:
             n = len(ids)
             for e in range(n):
                 vectors.append((ids[e], ids[(e + 1) % n], r_local @ (pts[(e + 1) % n] - pts[e])))
-            h0, h1 = spec.hinge
+
             def find(xv):
-                best = min(((abs(x - xv), i) for (x, y), i in zip(spec.outline.points, ids) if abs(y) <= tol))
+                best = min((abs(x - xv), i) for (x, y), i in zip(spec.outline.points, ids) if abs(y) <= tol)
                 if best[0] > 1e3 * tol:
                     raise AssertionError(f"{spec.role}: hinge end {xv} is not a base vertex")
                 return best[1]
+
+            h0, h1 = spec.hinge
             # in the host's counter-clockwise order the edge runs x = ell -> 0
-            crease = (find(h1), find(h0))
-            mech_panels.append((mi, spec, tuple(ids), host, k, crease))
+            angle = solid.fold_angle(host, spec.lands_on) if spec.lands_on == nb else spec.fold_angle
+            mech_panels.append((mi, spec, tuple(ids), host, (find(h1), find(h0)), angle))
 
     # 4. trunk face edge vectors, through inserted points
     trunk_loops: dict[str, list[int]] = {}
     for f in order:
-        su, sv = face_size(f, dims)
+        fc = unfold[f]
+        kf = len(fc)
         loop = []
-        for k in range(4):
-            ell = su if k % 2 == 0 else sv
-            d = rot(quarter[f] + k) @ np.array([1.0, 0.0])
-            pts = [(0.0, vid[(f, k)])] + sorted(edge_points.get((f, k), [])) + [(ell, vid[(f, (k + 1) % 4)])]
+        for k in range(kf):
+            a, b = fc[k], fc[(k + 1) % kf]
+            ell = float(np.linalg.norm(b - a))
+            d = (b - a) / ell
+            pts = [(0.0, vid[(f, k)])] + sorted(edge_points.get((f, k), [])) + [(ell, vid[(f, (k + 1) % kf)])]
             for (l0, i0), (l1, i1) in zip(pts, pts[1:]):
                 vectors.append((i0, i1, d * (l1 - l0)))
             loop.extend(i for _, i in pts[:-1])
@@ -375,7 +402,7 @@ def _build(design: Design) -> Pattern:
     xy -= xy.min(axis=0)
     xy = np.round(xy, 9) + 0.0
 
-    # 6. panels, in tree order (trunk faces first, BFS), with closed motions
+    # 6. panels, in tree order (trunk faces first, breadth first), with closed motions
     panels: list[Panel] = []
     motions: list[np.ndarray] = []
     index_of: dict[str, int] = {}
@@ -383,39 +410,36 @@ def _build(design: Design) -> Pattern:
         p = parent_face[f]
         loop = trunk_loops[f]
         if p is None:
-            mot = _root_motion(f, xy[vid[(f, 0)]], quarter[f], dims)
-            crease = None
+            mot = _frame_motion(solid, f, xy[vid[(f, 0)]])
+            crease, angle = None, 0.0
         else:
-            i = edge_index(p, f)
-            crease = (vid[(p, i)], vid[(p, (i + 1) % 4)])
-            mot = motions[index_of[p]] @ hinge_rotation(xy[crease[0]], xy[crease[1]], 90.0)
+            i = solid.edge_index(p, f)
+            crease = (vid[(p, i)], vid[(p, (i + 1) % len(unfold[p]))])
+            angle = solid.fold_angle(p, f)
+            mot = motions[index_of[p]] @ hinge_rotation(xy[crease[0]], xy[crease[1]], angle)
         index_of[f] = len(panels)
-        panels.append(Panel(f, f, f, None, tuple(loop), (0.0,) * len(loop),
-                            None if p is None else index_of[p], crease, 0.0 if p is None else 90.0))
+        panels.append(Panel(f, solid.source_of(f), f, None, tuple(loop), (0.0,) * len(loop),
+                            None if p is None else index_of[p], crease, angle))
         motions.append(mot)
     counts: dict[str, int] = {}
-    for mi, spec, ids, host, k, crease in mech_panels:
+    for mi, spec, ids, host, crease, angle in mech_panels:
         name = f"{spec.role}_{spec.host[0]}_{spec.host[1]}"
         counts[name] = counts.get(name, 0) + 1
         if counts[name] > 1:
             name = f"{name}_{counts[name]}"
         par = index_of[host]
-        mot = motions[par] @ hinge_rotation(xy[crease[0]], xy[crease[1]], spec.fold_angle)
-        panels.append(Panel(name, spec.role, spec.lands_on, mi, ids, spec.outline.bulges, par, crease, spec.fold_angle, spec.side))
+        mot = motions[par] @ hinge_rotation(xy[crease[0]], xy[crease[1]], angle)
+        panels.append(Panel(name, spec.role, spec.lands_on, mi, ids, spec.outline.bulges, par, crease, angle, spec.side))
         motions.append(mot)
-    # the host faces' loops must include the inserted base points: done in step 4
     return Pattern(design, _frozen(xy), tuple(panels), tuple(_frozen(mm) for mm in motions), residual)
 
 
-def _root_motion(face: str, corner0_flat: np.ndarray, quarter: int, dims: Dims) -> np.ndarray:
-    """Motion taking the root face from the flat onto its box face."""
-    origin, u, v, n = face_frame(face, dims)
-    back = rot(-quarter)  # flat direction -> face (s, t)
-    lin = np.column_stack([u, v]) @ back
+def _frame_motion(solid, face: str, corner0_flat: np.ndarray) -> np.ndarray:
+    """Motion taking a face laid flat in its own (u, v) frame onto the solid."""
+    origin, u, v, n = solid.frame(face)
     m = np.eye(4)
-    m[:3, :2] = lin
-    m[:3, 2] = n
-    m[:3, 3] = origin - lin @ corner0_flat
+    m[:3, 0], m[:3, 1], m[:3, 2] = u, v, n
+    m[:3, 3] = origin - u * corner0_flat[0] - v * corner0_flat[1]
     return m
 
 

@@ -40,7 +40,7 @@ def test_moved_vertex_breaks_closed_checks():
     v[corner] += (500.0, 0.0)
     r = audit(_tamper(p, vertices=v))
     assert not r.ok
-    assert "closed: every panel lies in its box face's rectangle" in _failed(r)
+    assert "closed: every panel lies on its target face, inside its outline" in _failed(r)
 
 
 def test_wrong_motion_breaks_trunk_and_bbox_checks():
@@ -51,7 +51,7 @@ def test_wrong_motion_breaks_trunk_and_bbox_checks():
     m[:3, 3] += (0, 0, 7.0)
     motions[i] = m
     failed = _failed(audit(_tamper(p, motions=tuple(motions))))
-    assert "closed: each trunk face coincides with its box face" in failed
+    assert "closed: each trunk face coincides with its target face" in failed
     assert any(name.startswith("closed: folded bounding box") for name in failed)
 
 

@@ -21,9 +21,9 @@ def _sites():
 
 
 def test_registry_one_class_per_module():
-    assert set(REGISTRY) == {"tuck_and_tongue", "lock_123", "glue_tab"}
+    assert set(REGISTRY) == {"tuck_and_tongue", "lock_123", "glue_tab", "zigzag_tab"}
     modules = {cls.__module__ for cls in REGISTRY.values()}
-    assert len(modules) == 3
+    assert len(modules) == len(REGISTRY)  # one module per mechanism
 
 
 @pytest.mark.parametrize("mech", _sites(), ids=lambda m: m.type)

@@ -90,8 +90,9 @@ def fold_dict(pattern: Pattern) -> dict:
             assign.append("B")
             angle.append(0)
         elif key in crease_of:
-            assign.append("M")
-            angle.append(-crease_of[key].fold_angle)
+            fold = crease_of[key].fold_angle  # > 0 folds away from the printed side
+            assign.append("M" if fold >= 0 else "V")
+            angle.append(-fold)
         else:
             assign.append("C")
             angle.append(0)

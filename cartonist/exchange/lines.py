@@ -98,12 +98,16 @@ def cut_paths(pattern: Pattern) -> list[Path2D]:
     return out
 
 
-def crease_paths(pattern: Pattern) -> list[Path2D]:
-    """Crease lines as two-point paths, in a stable order."""
+def crease_paths(pattern: Pattern, assignment: str = "M") -> list[Path2D]:
+    """Crease lines as two-point paths, in a stable order.
+
+    ``assignment`` "M" gives the ordinary creases (folding away from the
+    printed side), "V" the reverse creases of concave edges.
+    """
     v = pattern.vertices
     segs = []
     for a, b, kind, *_ in pattern.edges:
-        if kind == "M":
+        if kind == assignment:
             segs.append(tuple(sorted((_pt(v[a]), _pt(v[b])))))
     segs.sort()
     return [Path2D(s, (0.0,), False) for s in segs]
@@ -112,14 +116,14 @@ def crease_paths(pattern: Pattern) -> list[Path2D]:
 def line_sets(pattern: Pattern) -> dict[LineKind, list[Path2D]]:
     """Every line of the dieline, by kind, in :class:`LineKind` order.
 
-    No mechanism makes perforations or reverse creases yet, so those lists are
-    empty; the writers draw whatever appears here.
+    Reverse creases come from concave edges of retargeted cartons; no
+    mechanism makes perforations yet. The writers draw whatever appears here.
     """
     return {
         LineKind.CUT: cut_paths(pattern),
         LineKind.CREASE: crease_paths(pattern),
         LineKind.PERFORATION: [],
-        LineKind.REVERSE_CREASE: [],
+        LineKind.REVERSE_CREASE: crease_paths(pattern, "V"),
     }
 
 

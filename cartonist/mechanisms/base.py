@@ -49,11 +49,46 @@ class Param:
 
 @dataclass(frozen=True)
 class Site:
-    """Where a mechanism sits: ``face`` and its edge towards ``edge``."""
+    """Where a mechanism sits: ``face`` and its edge towards ``edge``.
+
+    Measurements come from ``solid``, the target the carton closes onto (the
+    L x W x H box when None).
+    """
 
     face: str
     edge: str
     dims: Dims
+    solid: object | None = None
+
+    @property
+    def geometry(self):
+        from ..solid import Solid
+
+        return self.solid if self.solid is not None else Solid.box(self.dims)
+
+    def edge_length(self, face: str, neighbour: str) -> float:
+        return self.geometry.edge_length(face, neighbour)
+
+    def edge_depth(self, face: str, neighbour: str) -> float:
+        """How far ``face`` reaches from its edge with ``neighbour``."""
+        return self.geometry.edge_depth(face, neighbour)
+
+    def edge_end_faces(self, face: str, neighbour: str):
+        return self.geometry.edge_end_faces(face, neighbour)
+
+    def wall(self, face: str, box_face: str) -> str:
+        """The piece of ``box_face`` that borders ``face`` on the target.
+
+        On a box this is ``box_face`` itself; on a retargeted solid whose wall
+        was split (an L-shaped step) it is the piece along ``face``'s edge.
+        """
+        g = self.geometry
+        if box_face in g.neighbours(face):
+            return box_face
+        for n in g.neighbours(face):
+            if g.source_of(n) == box_face:
+                return n
+        return box_face
 
 
 @dataclass(frozen=True)

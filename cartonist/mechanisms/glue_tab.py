@@ -19,7 +19,6 @@ import math
 from functools import cached_property
 from typing import Mapping
 
-from ..box import edge_depth, edge_length
 from ..outline import Outline
 from .base import MIN_FEATURE, Mechanism, PanelSpec, Param
 
@@ -39,11 +38,11 @@ class GlueTab(Mechanism):
 
     @cached_property
     def seam_length(self) -> float:
-        return edge_length(self.site.face, self.site.edge, self.site.dims)
+        return self.site.edge_length(self.site.face, self.site.edge)
 
     @cached_property
     def partner_depth(self) -> float:
-        return edge_depth(self.site.edge, self.site.face, self.site.dims)
+        return self.site.edge_depth(self.site.edge, self.site.face)
 
     def ranges(self) -> dict[str, tuple[float, float]]:
         ell, d = self.seam_length, self.partner_depth

@@ -35,7 +35,7 @@ from __future__ import annotations
 from functools import cached_property
 from typing import Mapping
 
-from ..box import OPPOSITE, edge_depth, edge_length, neighbours
+from ..box import OPPOSITE, neighbours
 from ..outline import Outline
 from .base import MIN_FEATURE, Mechanism, PanelSpec, Param
 
@@ -55,24 +55,25 @@ class Lock123(Mechanism):
 
     @cached_property
     def female_wall(self) -> str:
-        return self.site.edge
+        return self.site.wall(self.site.face, self.site.edge)
 
     @cached_property
     def male_wall(self) -> str:
-        return OPPOSITE[self.site.edge]
+        return self.site.wall(self.site.face, OPPOSITE[self.site.edge])
 
     @cached_property
     def side_walls(self) -> tuple[str, str]:
-        s = [f for f in neighbours(self.site.face) if f not in (self.female_wall, self.male_wall)]
+        s = [self.site.wall(self.site.face, f) for f in neighbours(self.site.face)
+             if f not in (self.site.edge, OPPOSITE[self.site.edge])]
         return s[0], s[1]
 
     @cached_property
     def d0(self) -> float:
-        return edge_length(self.site.face, self.female_wall, self.site.dims)
+        return self.site.edge_length(self.site.face, self.female_wall)
 
     @cached_property
     def d1(self) -> float:
-        return edge_depth(self.site.face, self.female_wall, self.site.dims)
+        return self.site.edge_depth(self.site.face, self.female_wall)
 
     def ranges(self) -> dict[str, tuple[float, float]]:
         a, b = self.d0, self.d1
@@ -99,7 +100,7 @@ class Lock123(Mechanism):
 
     def seams(self) -> tuple[frozenset[str], ...]:
         # The face's crease is deleted too: its edge is closed by a flap.
-        return tuple(frozenset((self.site.face, w)) for w in neighbours(self.site.face))
+        return tuple(frozenset((self.site.face, w)) for w in self.site.geometry.neighbours(self.site.face))
 
     def panels(self, p: Mapping[str, float]) -> tuple[PanelSpec, ...]:
         a, b = self.d0, self.d1

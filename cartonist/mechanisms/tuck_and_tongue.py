@@ -46,7 +46,7 @@ from typing import Mapping
 
 import numpy as np
 
-from ..box import OPPOSITE, edge_depth, edge_end_faces, edge_length, neighbours
+from ..box import OPPOSITE, neighbours
 from ..outline import QUARTER_BULGE, Outline
 from .base import MIN_FEATURE, Mechanism, PanelSpec, Param, clean, mirror_x
 
@@ -78,28 +78,29 @@ class TuckAndTongue(Mechanism):
 
     @cached_property
     def tuck_wall(self) -> str:
-        return self.site.edge
+        return self.site.wall(self.lid, self.site.edge)
 
     @cached_property
     def hinge_wall(self) -> str:
-        return OPPOSITE[self.site.edge]
+        return self.site.wall(self.lid, OPPOSITE[self.site.edge])
 
     @cached_property
     def side_walls(self) -> tuple[str, str]:
-        s = [f for f in neighbours(self.lid) if f not in (self.tuck_wall, self.hinge_wall)]
+        s = [self.site.wall(self.lid, f) for f in neighbours(self.lid)
+             if f not in (self.site.edge, OPPOSITE[self.site.edge])]
         return s[0], s[1]
 
     @cached_property
     def d0(self) -> float:
-        return edge_length(self.lid, self.tuck_wall, self.site.dims)
+        return self.site.edge_length(self.lid, self.tuck_wall)
 
     @cached_property
     def d1(self) -> float:
-        return edge_depth(self.lid, self.tuck_wall, self.site.dims)
+        return self.site.edge_depth(self.lid, self.tuck_wall)
 
     @cached_property
     def d2(self) -> float:
-        return edge_depth(self.tuck_wall, self.lid, self.site.dims)
+        return self.site.edge_depth(self.tuck_wall, self.lid)
 
     # -- derived details -------------------------------------------------
     def _clearance(self, p) -> float:
@@ -119,8 +120,15 @@ class TuckAndTongue(Mechanism):
     def _tuck_radius(self, p) -> float:
         return min(0.4 * p["tuck_depth"], 5.0, 0.25 * p["tuck_width"])
 
-    def _relief(self, p) -> float:
-        return (self.d1 - p["dust_length"]) / 2
+    @cached_property
+    def side_lengths(self) -> tuple[float, float]:
+        """Lengths of the side walls' edges the dust flaps hang on (d1 on a box)."""
+        return tuple(self.site.edge_length(w, self.lid) for w in self.side_walls)
+
+    def _relief(self, p, wall_length: float | None = None) -> float:
+        """Gap at each end of a dust flap's crease; the smallest over both walls by default."""
+        ell = min(self.side_lengths) if wall_length is None else wall_length
+        return (ell - p["dust_length"]) / 2
 
     # -- folding ---------------------------------------------------------
     def tuck_overfold(self, p) -> float:
@@ -161,7 +169,8 @@ class TuckAndTongue(Mechanism):
         return {
             "tuck_width": (d0 - 2 * min(3.0, 0.1 * d0), d0 - 2 * min(0.5, 0.02 * d0)),
             "tuck_depth": (max(MIN_FEATURE, min(10.0, 0.25 * m)), min(0.8 * m, 40.0)),
-            "dust_length": (0.5 * d1, d1 - 2 * min(1.5, 0.05 * d1)),
+            "dust_length": (0.5 * min(self.side_lengths),
+                            min(self.side_lengths) - 2 * min(1.5, 0.05 * min(self.side_lengths))),
             "dust_depth": (max(MIN_FEATURE, min(8.0, 0.2 * d0)), 0.5 * d0 - min(1.0, 0.02 * d0)),
             "tongue_width": (0.0, 0.7 * d0),
             "tongue_depth": (0.0, 0.5 * d1),
@@ -191,7 +200,7 @@ class TuckAndTongue(Mechanism):
             "tuck tip stays inside the wall": near,
             "dust flaps clear each other": 0.5 * d0 - x3 - 1e-3 * d0,
             "tuck no deeper than the lid": d1 - p["tuck_depth"],
-            "dust flap keeps a tip": (d1 - front - rear) - 0.1 * d1,
+            "dust flap keeps a tip": (min(self.side_lengths) - front - rear) - 0.1 * min(self.side_lengths),
             "tuck crease longer than half the lid": (d0 - 2 * self._slit(p)) - 0.5 * d0,
         }
         if has_tongue:
@@ -223,20 +232,18 @@ class TuckAndTongue(Mechanism):
             tol,
         )
         out.append(PanelSpec("tuck", (self.lid, self.tuck_wall), self.tuck_wall, tuck, (s, d0 - s), side="inside"))
-        # dust flaps: on each side wall's edge towards the lid, local x in [0, d1]
+        # dust flaps: on each side wall's edge towards the lid, local x along that edge
         x3 = p["dust_depth"]
         sh, ch = self._shoulder(p), self._chamfer(p)
-        r = self._relief(p)
-        tip_front = r + ch + (x3 - sh - ch) * FRONT_TAPER
-        tip_rear = d1 - r - x3 * REAR_TAPER
-        # canonical form: the tuck side at x = 0
-        flap = Outline(
-            ((r, 0.0), (d1 - r, 0.0), (tip_rear, x3), (tip_front, x3), (r + ch, sh + ch), (r, sh))
-        )
-        for wall in self.side_walls:
-            x0_face, _ = edge_end_faces(wall, self.lid)
-            local = flap if x0_face == self.tuck_wall else mirror_x(flap, d1)
-            out.append(PanelSpec("dust_flap", (wall, self.lid), self.lid, local, (r, d1 - r), side="inside"))
+        for wall, ell in zip(self.side_walls, self.side_lengths):
+            r = self._relief(p, ell)
+            tip_front = r + ch + (x3 - sh - ch) * FRONT_TAPER
+            tip_rear = ell - r - x3 * REAR_TAPER
+            # canonical form: the tuck side at x = 0
+            flap = Outline(((r, 0.0), (ell - r, 0.0), (tip_rear, x3), (tip_front, x3), (r + ch, sh + ch), (r, sh)))
+            x0_face, _ = self.site.edge_end_faces(wall, self.lid)
+            local = flap if x0_face != self.hinge_wall else mirror_x(flap, ell)
+            out.append(PanelSpec("dust_flap", (wall, self.lid), self.lid, local, (r, ell - r), side="inside"))
         # tongue: on the tuck wall's edge towards the lid, over the closed lid
         w = p["tongue_width"]
         if w > 0:
