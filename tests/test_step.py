@@ -226,3 +226,11 @@ def test_import_cartonist_stays_light():
     assert cartonist.assembly is assembly
     with pytest.raises(AttributeError):
         cartonist.no_such_thing
+
+
+def test_every_role_has_its_own_colour():
+    from cartonist.geometry.palette import ROLE_COLORS
+
+    roles = {q.role for s in range(12) for q in synthesize((120, 80, 50), seed=s).panels}
+    assert roles <= set(ROLE_COLORS), roles - set(ROLE_COLORS)
+    assert len(set(ROLE_COLORS.values())) == len(ROLE_COLORS)

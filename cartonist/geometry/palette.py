@@ -17,6 +17,7 @@ ROLE_COLORS: dict[str, tuple[float, float, float]] = {
     "right": (0.847, 0.682, 0.463),
     # mechanisms
     "glue_tab": (0.361, 0.616, 0.839),
+    "zigzag_tab": (0.800, 0.741, 0.278),
     "dust_flap": (0.494, 0.741, 0.463),
     "tuck": (0.898, 0.494, 0.306),
     "tongue": (0.839, 0.369, 0.541),
