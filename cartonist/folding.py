@@ -295,19 +295,47 @@ def folding_sequence(pattern: Pattern) -> FoldSequence:
     into pieces, gets the first of :data:`STRATEGIES` that folds without
     collisions, or the default plan when none does (the audit then reports it).
     """
-    if not getattr(pattern.design, "target", None):
-        return _plan(pattern, False, False)
+    source = getattr(pattern.design, "source", None)
+    if source is None:
+        return _plan(pattern)
+    # reuse the cuboid source's plan: each panel rides in (or folds after its
+    # face stands) as it did there; new panels (split pieces, strips) decide
+    # by their own geometry
+    from .pattern import _build
+
+    src = _build(source)
+    reuse = {src.panels[i].name: src.panels[i].parent is not None and _rides_in(src, i) for i in range(len(src.panels))}
     first = None
     for options in STRATEGIES:
-        seq = _plan(pattern, *options)
+        seq = _plan(pattern, *options, reuse=reuse)
         first = first or seq
         if find_collision(seq) is None and not misplaced_panels(seq):
             return seq
     return first
 
 
+def _rides_in(pat: Pattern, i: int) -> bool:
+    """Does mechanism panel i ride in folded with its face (rather than fold after it stands)?
+
+    Yes when its hinge is parallel to its face's own crease, and for a bottom
+    lid's dust flaps, which must slide in within the lid's plane to end inside.
+    """
+    panels = pat.panels
+    host = panels[i].parent
+    root = pat.root
+    if panels[i].role == "dust_flap" and panels[i].face == panels[root].face:
+        return True
+    if panels[host].crease is None:
+        return True
+    v = pat.vertices
+    a, b = (v[j] for j in panels[i].crease)
+    c, d = (v[j] for j in panels[host].crease)
+    u, w = b - a, d - c
+    return abs(u[0] * w[1] - u[1] * w[0]) <= 1e-9 * np.linalg.norm(u) * np.linalg.norm(w)
+
+
 def _plan(pattern: Pattern, late_dust_flaps: bool = False, early_pieces: bool = False,
-          lean_tongue: bool = False, more_overfold: bool = False) -> FoldSequence:
+          lean_tongue: bool = False, more_overfold: bool = False, reuse: dict | None = None) -> FoldSequence:
     """One folding plan; see :func:`folding_sequence`."""
     pat = pattern
     panels = pat.panels
@@ -337,21 +365,10 @@ def _plan(pattern: Pattern, late_dust_flaps: bool = False, early_pieces: bool = 
     v = pat.vertices
     root = pat.root
 
-    def parallel_to_crease(i: int, host: int) -> bool:
-        """Is panel i's hinge parallel to its host's own crease?"""
-        if panels[host].crease is None:
-            return True
-        a, b = (v[j] for j in panels[i].crease)
-        c, d = (v[j] for j in panels[host].crease)
-        u, w = b - a, d - c
-        return abs(u[0] * w[1] - u[1] * w[0]) <= 1e-9 * np.linalg.norm(u) * np.linalg.norm(w)
-
     def rides_in(i: int, host: int) -> bool:
-        # a dust flap of the fixed root lid must end inside it: it rides in with
-        # its wall (sliding within the lid's plane) whatever the wall's crease
-        if panels[i].role == "dust_flap" and panels[i].face == panels[root].face:
-            return True
-        return parallel_to_crease(i, host)
+        if reuse is not None and panels[i].name in reuse:
+            return reuse[panels[i].name]
+        return _rides_in(pat, i)
 
     def flaps_of(host: int, before: bool) -> None:
         """Tabs and dust flaps on ``host``: those whose hinge is parallel to the

@@ -529,6 +529,11 @@ def retarget(design: Design, target) -> RetargetedDesign:
         deg = sum(1 for c in tree if f in c)
         if deg > 1:
             raise RetargetError(f"{f} holds other faces in the net; it cannot be left open")
+    if target.round_corner is not None:
+        locked = [m.face for m in design.mechanisms if m.type == "lock_123"]
+        if locked:
+            raise RetargetError(f"the 123-lock on {locked[0]} cannot close a face with a rounded corner; "
+                                "round a corner of a design whose top and bottom are tuck lids or trunk faces")
     anchors = list(target.round_corner[:2]) if target.round_corner is not None else [None]
     errors = []
     for anchor in anchors:  # a rounded corner's strips may hang on either wall

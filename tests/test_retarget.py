@@ -1,0 +1,199 @@
+"""Retargeting to non-cuboid cartons: frustum, slant, L-step, rounded corner, tray."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from cartonist import Design, DesignError, synthesize
+from cartonist.audit import audit
+from cartonist.cli import main
+from cartonist.folding import folding_sequence
+from cartonist.pattern import apply, build_pattern
+from cartonist.retarget import RetargetError, Target, retarget, target_solid
+
+
+def _closed_on_solid(pattern):
+    solid = pattern.solid
+    for i, p in enumerate(pattern.panels):
+        pts = apply(pattern.motions[i], pattern.panel_outline(i, 8))
+        assert all(solid.contains_point_on_face(p.face, q, pattern.tol) for q in pts), p.name
+
+
+def test_frustum_reuses_topology_and_sequence():
+    src = synthesize((120, 80, 60), seed=1)
+    r = retarget(src.design, Target(top=(90, 55)))
+    p = build_pattern(r)
+    assert audit(p).ok
+    assert r.net == src.design.net and r.creases == src.design.creases
+    assert [m.type for m in r.mechanisms] == [m.type for m in src.design.mechanisms]
+    assert [s.label for s in folding_sequence(p).steps] == [s.label for s in folding_sequence(src).steps]
+    solid = p.solid
+    top = solid.face("top")
+    assert np.allclose(top[:, :2].max(axis=0) - top[:, :2].min(axis=0), (90, 55))
+    # walls lean in: each folds past square from the bottom, by the lean of its trapezoid
+    wall_folds = {x.name: x.fold_angle for x in p.panels if x.is_trunk and x.name in ("front", "rear", "left", "right")
+                  and p.panels[x.parent].name == "bottom"}
+    lean = {"front": math.degrees(math.atan2((80 - 55) / 2, 60)), "rear": math.degrees(math.atan2((80 - 55) / 2, 60)),
+            "left": math.degrees(math.atan2((120 - 90) / 2, 60)), "right": math.degrees(math.atan2((120 - 90) / 2, 60))}
+    assert wall_folds and all(math.isclose(a, 90 + lean[n], rel_tol=1e-9) for n, a in wall_folds.items())
+    _closed_on_solid(p)
+    # the parameters were projected into the new ranges
+    for m in r.mechanisms:
+        assert not r.bind(m).violations(m.param_dict)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(60, 400), st.floats(60, 400), st.floats(30, 300), st.integers(0, 10**6),
+       st.floats(0.55, 1.0), st.floats(0.55, 1.0))
+def test_property_random_tapers_pass_their_audit_or_say_why(length, width, height, seed, a, b):
+    src = synthesize((length, width, height), seed=seed).design
+    try:
+        r = retarget(src, Target(top=(a * length, b * width)))
+    except RetargetError as e:
+        assert str(e)  # a reason is always given
+        return
+    p = build_pattern(r)
+    assert audit(p).ok
+    _closed_on_solid(p)
+
+
+def test_mild_tapers_mostly_succeed():
+    ok = 0
+    for seed in range(12):
+        try:
+            retarget(synthesize((120, 80, 50), seed=seed).design, Target(top=(108, 72)))
+            ok += 1
+        except RetargetError:
+            pass
+    assert ok >= 9
+
+
+def test_slanted_top():
+    r = retarget(synthesize((120, 80, 50), seed=7).design, Target(slant=20))
+    p = build_pattern(r)
+    assert audit(p).ok
+    lo, hi = p.solid.bbox
+    assert math.isclose(hi[2] - lo[2], 70)
+    front = p.solid.face("front")
+    assert math.isclose(front[:, 2].max(), 70) and math.isclose(p.solid.face("rear")[:, 2].max(), 50)
+
+
+def test_l_shaped_step_splits_the_wall_and_its_tabs():
+    src = synthesize((120, 80, 50), seed=7).design
+    r = retarget(src, Target(step=("front", 30, 20)))
+    p = build_pattern(r)
+    assert audit(p).ok
+    names = {x.name for x in p.panels if x.is_trunk}
+    assert {"front_lower", "front_tread", "front"} <= names  # the wall is three panels
+    assert sum(1 for e in p.edges if e[2] == "V") == 1  # the concave edge is a reverse crease
+    solid = p.solid
+    assert len(solid.face("left")) == 6 and len(solid.face("right")) == 6  # L-shaped walls
+    # every seam along the notch has its own tab: the two L-walls meet the three front pieces
+    # in three edges each; one of them may be a crease, the rest each carry one tab
+    for wall in ("left", "right"):
+        edges = [f for f in ("front_lower", "front_tread", "front") if f in solid.neighbours(wall)]
+        assert len(edges) == 3
+        closed = [m for m in r.mechanisms if {m.face, m.edge} in ({wall, f} for f in edges)]
+        creased = [c for c in r.creases if set(c) in ({wall, f} for f in edges)]
+        assert len(closed) + len(creased) == 3
+    _closed_on_solid(p)
+
+
+def test_rounded_corner_uses_zigzag_tabs():
+    src = synthesize((120, 80, 50), seed=1).design
+    r = retarget(src, Target(round_corner=("front", "right", 25, 5)))
+    p = build_pattern(r)
+    assert audit(p).ok
+    strips = [x for x in p.panels if x.is_trunk and x.name.startswith("corner_")]
+    assert len(strips) == 5
+    teeth = [x for x in p.panels if x.role == "zigzag_tab"]
+    assert len(teeth) == 10  # one tooth per strip, along the top and along the bottom
+    assert {p.panels[t.parent].name for t in teeth} | {t.face for t in teeth} >= {"top", "bottom"}
+    # the strips approximate a quarter circle of radius 25
+    assert all(math.isclose(x.fold_angle, 90 / 5) or math.isclose(x.fold_angle, 90 / 10) for x in strips)
+    _closed_on_solid(p)
+
+
+def test_rounded_corner_refuses_a_123_lock_with_a_reason():
+    src = next(d for d in (synthesize((120, 80, 50), seed=s).design for s in range(30))
+               if any(m.type == "lock_123" for m in d.mechanisms))
+    with pytest.raises(RetargetError, match="123-lock"):
+        retarget(src, Target(round_corner=("front", "right", 20, 4)))
+
+
+def test_open_tray_checks_only_the_remaining_faces():
+    src = synthesize((150, 100, 40), seed=3).design
+    r = retarget(src, Target(open=("top",)))
+    p = build_pattern(r)
+    report = audit(p)
+    assert report.ok
+    assert not any(x.face == "top" for x in p.panels)
+    assert all(m.face != "top" and not (m.type != "glue_tab" and m.edge == "top") for m in r.mechanisms)
+    lo, hi = np.vstack([p.closed_points(i) for i in range(len(p.panels))]).min(0), \
+        np.vstack([p.closed_points(i) for i in range(len(p.panels))]).max(0)
+    assert np.allclose(hi - lo, (150, 100, 40))
+
+
+def test_bad_targets_are_refused_with_reasons():
+    d = synthesize((120, 80, 50), seed=7).design
+    for bad in (Target(top=(0, 10)), Target(top=(200, 10)), Target(step=("front", 90, 10)),
+                Target(open=("bottom",)), Target(slant=float("nan"))):
+        with pytest.raises(RetargetError):
+            retarget(d, bad)
+    assert Target(top=(100, 60)).problems(d.dims) == []
+
+
+def test_a_hexahedron_solid_is_accepted_as_target():
+    d = synthesize((120, 80, 50), seed=2).design
+    solid = target_solid(d.dims, Target(top=(110, 70)))
+    r = retarget(d, solid)
+    assert audit(build_pattern(r)).ok
+
+
+def test_retargeted_design_json_round_trip_and_tamper():
+    r = retarget(synthesize((120, 80, 50), seed=7).design, Target(step=("front", 30, 20)))
+    text = r.to_json()
+    back = Design.from_json(text)
+    assert np.array_equal(build_pattern(back).vertices, build_pattern(r).vertices)
+    data = json.loads(text)
+    data["mechanisms"][-1]["params"]["depth"] *= 0.5
+    with pytest.raises(DesignError):
+        Design.from_json(json.dumps(data))
+    data = json.loads(text)
+    data["target"]["step"][1] = 500
+    with pytest.raises(DesignError):
+        Design.from_json(json.dumps(data))
+
+
+def test_cli_retarget_writes_every_format(tmp_path, capsys):
+    src = tmp_path / "src"
+    assert main(["generate", "120x80x50", "--seed", "7", "-o", str(src), "--formats", "svg"]) == 0
+    out = tmp_path / "out"
+    assert main(["retarget", str(src / "design.json"), "--top", "100x60", "-o", str(out)]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert {"design.json", "pattern.svg", "pattern.dxf", "pattern.pdf", "pattern.cf2", "pattern.fold",
+            "folded.step", "flat.step"} <= names
+    assert main(["audit", str(out / "design.json")]) == 0
+    capsys.readouterr()
+    for bad in (["--top", "0x60"], ["--step", "roof:3x3"], [], ["--open", "lid"], ["--top", "300x60"]):
+        assert main(["retarget", str(src / "design.json"), *bad, "-o", str(tmp_path / "x")]) == 2
+        assert capsys.readouterr().err.startswith("cartonist: error:")
+    assert not (tmp_path / "x").exists()
+
+
+def test_retarget_pictures_script(tmp_path):
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "examples/retarget_pictures.py", "-o", str(tmp_path), "--only", "tray"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    from PIL import Image
+
+    im = np.asarray(Image.open(tmp_path / "retarget-tray.png").convert("RGB"))
+    assert im.shape[0] > 200 and im.shape[1] > 600
+    assert (im < 200).any(axis=2).mean() > 0.02  # lines and shading, not a blank page
