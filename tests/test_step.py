@@ -1,5 +1,6 @@
 """STEP assemblies: the hinge hierarchy, thickness stacking, files read back."""
 
+import json
 import subprocess
 import sys
 
@@ -152,6 +153,8 @@ def test_generate_writes_folded_and_flat_step_that_read_back(tmp_path, lock7):
     names = {q.name for q in lock7.panels}
     root, leaves = _read(out / "folded.step")
     assert set(leaves) == names and len(leaves) == len(lock7.panels)  # one part per panel, unique names
+    fold = json.loads(render("fold", lock7))
+    assert set(leaves) == set(fold["faces_cartonist:name"])  # the FOLD file's unique panel names
     hinges = _hinge_nodes(root)
     assert set(hinges) == {q.name for q in lock7.panels if q.parent is not None}
     lo, hi = _bbox(root)
