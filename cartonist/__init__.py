@@ -12,7 +12,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Dims", "DimensionError", "parse_dims", "Design", "DesignError", "MechanismSpec", "load_design",
     "Pattern", "build_pattern", "SynthesisError", "synthesize", "__version__",
-    "assembly", "show", "animate_fold",
+    "assembly", "show", "animate_fold", "Carton",
 ]
 
 # Loaded on first use: build123d and the OCP viewer take seconds to import.
@@ -20,6 +20,7 @@ _LAZY = {
     "assembly": ("cartonist.geometry.assembly", "assembly"),
     "show": ("cartonist.viewer", "show"),
     "animate_fold": ("cartonist.viewer", "animate_fold"),
+    "Carton": ("cartonist.carton", "Carton"),
 }
 
 

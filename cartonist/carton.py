@@ -1,0 +1,669 @@
+"""Cartons in the build123d idiom: ``Carton(120, 80, 50, seed=7)``.
+
+A :class:`Carton` is an immutable, validated carton design with its flat
+pattern. It hands out build123d geometry (:attr:`Carton.flat`,
+:meth:`Carton.folded`), its metrics and audit, and writes every file format
+Cartonist knows. Changing a parameter returns a *new* carton, checked against
+the mechanism's ranges and constraints and the full audit.
+
+>>> from cartonist import Carton
+>>> box = Carton(120, 80, 50, seed=7)
+>>> box.dims.as_tuple(), box.net in range(11)
+((120.0, 80.0, 50.0), True)
+>>> [m.name for m in box.mechanisms][:2]
+['lock_123_top_right', 'glue_tab_rear_left']
+>>> deeper = box.with_params("glue_tab_rear_left", depth=30)
+>>> deeper.mechanism("glue_tab_rear_left").params["depth"], box.mechanism(1).params["depth"] != 30
+(30.0, True)
+>>> deeper.area < box.area
+True
+>>> box.with_params(1, depth=1e4)
+Traceback (most recent call last):
+...
+ValueError: glue_tab_rear_left: glue_tab.depth = 10000 is outside [8, 40]...
+
+build123d geometry is made on first use (``import build123d`` takes seconds,
+so it is imported only then):
+
+>>> flat = box.flat
+>>> len(flat.panels) == len(box.pattern.panels) and abs(sum(f.area for f in flat.panels) - box.area) < 1e-6
+True
+>>> sorted({e.label for e in flat.creases}) == sorted(p.name for p in box.pattern.panels if p.parent is not None)
+True
+>>> size = box.folded().bounding_box().size
+>>> round(size.X, 6), round(size.Y, 6), round(size.Z, 6)
+(120.0, 80.0, 50.0)
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any, Mapping
+
+import numpy as np
+
+from .box import Dims
+from .design import Design, DesignError, load_design
+from .mechanisms import mechanism_class
+from .pattern import Pattern, build_pattern
+
+if TYPE_CHECKING:  # pragma: no cover - types only; build123d is imported lazily
+    from build123d import Compound, Edge, Face, Wire
+
+    from .audit import AuditReport
+    from .fit import FitResult
+    from .space import DesignSpace
+
+__all__ = ["Carton", "CartonMechanism", "Flat", "EXPORT_SUFFIXES"]
+
+#: file suffix -> export format of :meth:`Carton.export`
+EXPORT_SUFFIXES: Mapping[str, str] = MappingProxyType({
+    ".dxf": "dxf", ".svg": "svg", ".pdf": "pdf", ".cf2": "cf2", ".fold": "fold",
+    ".step": "step", ".stp": "step", ".json": "json",
+})
+
+#: line colours of the flat geometry (RGB, 0..1): cuts red, creases blue
+CUT_COLOR = (0.85, 0.1, 0.1)
+CREASE_COLOR = (0.1, 0.25, 0.85)
+
+
+@dataclass(frozen=True)
+class CartonMechanism:
+    """One mechanism of a carton, as :attr:`Carton.mechanisms` lists it.
+
+    Attributes:
+        index: position in ``design.mechanisms``.
+        name: ``<type>_<face>_<edge>``, unique in the design (``glue_tab_left_front``).
+        type: ``tuck_and_tongue``, ``lock_123``, ``glue_tab`` or ``zigzag_tab``.
+        face: the box face it belongs to (a tuck's lid, a 123-lock's face, a tab's face).
+        edge: the face's neighbour it sits towards (see :mod:`cartonist.design`).
+        opening: True for opening mechanisms.
+        params: parameter values (mm), read-only.
+        ranges: closed range ``(lo, hi)`` of every parameter at this site, read-only;
+            the constraints couple some parameters further.
+    """
+
+    index: int
+    name: str
+    type: str
+    face: str
+    edge: str
+    opening: bool
+    params: Mapping[str, float]
+    ranges: Mapping[str, tuple[float, float]]
+
+
+@dataclass(frozen=True, eq=False)
+class Flat:
+    """The flat pattern as build123d geometry, in z = 0 with the printed side up.
+
+    Every object is new for each :attr:`Carton.flat`, so changing one never
+    changes the carton.
+
+    Attributes:
+        panels: one ``Face`` per panel, labelled with the panel's unique name and
+            coloured by role (arcs stay arcs).
+        cut: every cut edge: the outer outline and the slits, labelled with the
+            panel they bound.
+        creases: every fold line, labelled with the panel that folds about it.
+        slits: the cut edges between two panels (a subset of ``cut``).
+        reverse_creases: the creases that fold towards the printed side (a subset
+            of ``creases``; empty for the current mechanisms).
+        outline: the closed outer cut loop(s) as wires, the outer one first.
+    """
+
+    panels: tuple["Face", ...]
+    cut: tuple["Edge", ...]
+    creases: tuple["Edge", ...]
+    slits: tuple["Edge", ...]
+    reverse_creases: tuple["Edge", ...]
+    outline: tuple["Wire", ...]
+
+    @property
+    def area(self) -> float:
+        """Total panel area (mm²)."""
+        return float(sum(f.area for f in self.panels))
+
+    def panel(self, name: str) -> "Face":
+        """The face of the panel called ``name``.
+
+        Raises:
+            ValueError: no panel has that name.
+        """
+        for f in self.panels:
+            if f.label == name:
+                return f
+        raise ValueError(f"no panel {name!r}; panels: {', '.join(f.label for f in self.panels)}")
+
+    def sheet(self) -> "Face":
+        """One face bounded by the outer cut outline (the blank to cut), e.g. to extrude."""
+        from build123d import Face
+
+        face = Face(self.outline[0])
+        face.label = "sheet"
+        return face
+
+    def compound(self, label: str = "flat") -> "Compound":
+        """A build123d ``Compound`` tree: ``panels``, ``cut`` and ``creases`` groups."""
+        from build123d import Compound
+
+        groups = [Compound(children=list(kids), label=name)
+                  for name, kids in (("panels", self.panels), ("cut", self.cut), ("creases", self.creases))]
+        return Compound(children=groups, label=label)
+
+
+def _number(v: Any, what: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(float(v)):
+        raise ValueError(f"{what} must be a finite number, got {v!r}")
+    return float(v)
+
+
+class Carton:
+    """An immutable, validated carton design for an ``length x width x height`` box.
+
+    Args:
+        length, width, height: inside dimensions in mm (x, y, z of the closed box).
+        seed: synthesis seed; the same seed gives the same carton.
+
+    Raises:
+        ValueError: dimensions that are not finite positive numbers, a bad seed,
+            or a box for which no design can be synthesized.
+
+    >>> a, b = Carton(120, 80, 50, seed=3), Carton(120, 80, 50, seed=3)
+    >>> a == b and hash(a) == hash(b)
+    True
+    >>> a.seed = 4
+    Traceback (most recent call last):
+    ...
+    AttributeError: Carton is immutable: with_params(...) and with_seed(...) return new cartons
+    """
+
+    __slots__ = ("_pattern", "_memo")
+
+    def __init__(self, length: float, width: float, height: float, *, seed: int = 0) -> None:
+        from .synthesis import synthesize
+
+        pattern = synthesize(Dims(length, width, height), seed=seed)
+        object.__setattr__(self, "_pattern", pattern)
+        object.__setattr__(self, "_memo", {})
+
+    # -- construction ------------------------------------------------------
+    @classmethod
+    def from_pattern(cls, pattern: Pattern) -> "Carton":
+        """Wrap a pattern from :func:`cartonist.synthesize` or :func:`cartonist.build_pattern`."""
+        if not isinstance(pattern, Pattern):
+            raise ValueError(f"expected a cartonist Pattern, got {type(pattern).__name__}")
+        obj = cls.__new__(cls)
+        object.__setattr__(obj, "_pattern", pattern)
+        object.__setattr__(obj, "_memo", {})
+        return obj
+
+    @classmethod
+    def from_design(cls, design: Design) -> "Carton":
+        """A carton for ``design`` (validated: ranges, constraints, seams).
+
+        >>> box = Carton(120, 80, 50, seed=7)
+        >>> Carton.from_design(box.design) == box
+        True
+
+        Raises:
+            ValueError: not a design, or an invalid one.
+        """
+        if not isinstance(design, Design):
+            raise ValueError(f"expected a cartonist Design, got {type(design).__name__}")
+        return cls.from_pattern(build_pattern(design))
+
+    @classmethod
+    def from_json(cls, text: str) -> "Carton":
+        """A carton from ``design.json`` text (fully validated).
+
+        >>> box = Carton(120, 80, 50, seed=7)
+        >>> Carton.from_json(box.to_json()) == box
+        True
+        """
+        if not isinstance(text, str):
+            raise ValueError("design JSON must be a str")
+        return cls.from_design(Design.from_json(text))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "Carton":
+        """A carton from a ``design.json`` file.
+
+        Raises:
+            ValueError: a missing, unreadable or invalid file.
+        """
+        return cls.from_design(load_design(path))
+
+    @classmethod
+    def pick(cls, space: "DesignSpace | str | os.PathLike", target: Mapping[str, float] | None = None, /, *,
+             weights: Mapping[str, float] | None = None, refine: bool = False, **targets: float) -> "Carton":
+        """The design of a space nearest the target metrics.
+
+        Args:
+            space: a :class:`~cartonist.space.DesignSpace` or the path of a ``.ctn`` file.
+            target: normalized targets in [0, 1] by metric name (1 = the best end);
+                the keyword targets are added to it.
+            weights: weights of the targeted metrics (1 each by default).
+            refine: optimize the nearest topologies' parameters when the nearest
+                design is far (see :meth:`DesignSpace.query`).
+
+        >>> from cartonist.space import DesignSpace
+        >>> space = DesignSpace.build((120, 80, 50), n=12, workers=1, progress=False)
+        >>> best = Carton.pick(space, efficiency=1.0, weights={"efficiency": 1.0})
+        >>> best.metrics["efficiency"] == float(space.raw[:, 0].max())
+        True
+
+        Raises:
+            ValueError: no target, unknown metric names, values outside [0, 1],
+                bad weights or a bad space file.
+        """
+        from .space import DesignSpace
+
+        if not isinstance(space, DesignSpace):
+            if not isinstance(space, (str, os.PathLike)):
+                raise ValueError(f"space must be a DesignSpace or a .ctn path, got {type(space).__name__}")
+            space = DesignSpace.load(space)
+        want: dict[str, float] = {}
+        if target is not None:
+            if not isinstance(target, Mapping):
+                raise ValueError("target must be a mapping of metric name to a value in [0, 1]")
+            want.update(target)
+        for k, v in targets.items():
+            if k in want:
+                raise ValueError(f"target {k} given twice")
+            want[k] = v
+        if not want:
+            raise ValueError(f"give at least one target, e.g. efficiency=0.8; metrics: {', '.join(space.metric_names)}")
+        if not isinstance(refine, bool):
+            raise ValueError("refine must be True or False")
+        match = space.query(want, weights, k=1, refine=refine)[0]
+        return cls.from_pattern(match.pattern)
+
+    @classmethod
+    def fit(cls, product: Any, clearance: float = 2.0, *, oriented: bool = False, seed: int = 0) -> "Carton":
+        """A carton whose inside box holds ``product`` with ``clearance`` mm on every side.
+
+        ``product`` is a build123d or CadQuery shape, or a STEP, STL or BREP file
+        (see :mod:`cartonist.fit`); ``oriented`` uses its minimal-volume
+        oriented bounding box instead of the axis-aligned one.
+
+        Raises:
+            ValueError: a bad product, file or clearance.
+        """
+        from .fit import fit_product
+
+        return cls.from_pattern(fit_product(product, clearance, oriented=oriented, seed=seed).pattern)
+
+    # -- immutability ----------------------------------------------------------
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError("Carton is immutable: with_params(...) and with_seed(...) return new cartons")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError("Carton is immutable")
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Carton) and other._pattern.design == self._pattern.design
+
+    def __hash__(self) -> int:
+        return hash(self._pattern.design)
+
+    def __repr__(self) -> str:
+        d = self.design
+        kinds = [m.type for m in d.mechanisms]
+        opening = [f"{m.type} on {m.face}" for m in d.mechanisms if mechanism_class(m.type).opening]
+        tabs = len(kinds) - len(opening)
+        seed = f", seed={d.seed}" if d.seed is not None else ""
+        return f"<Carton {d.dims} mm{seed}: net {d.net}, {', '.join(opening)}, {tabs} tab{'s' if tabs != 1 else ''}>"
+
+    # -- facts -------------------------------------------------------------------
+    @property
+    def pattern(self) -> Pattern:
+        """The immutable flat pattern (vertices, panels, edges, closed motions)."""
+        return self._pattern
+
+    @property
+    def design(self) -> Design:
+        """The immutable design (what ``design.json`` holds)."""
+        return self._pattern.design
+
+    @property
+    def dims(self) -> Dims:
+        """Inside dimensions (mm)."""
+        return self._pattern.dims
+
+    @property
+    def seed(self) -> int | None:
+        """The synthesis seed (None once a parameter was changed)."""
+        return self.design.seed
+
+    @property
+    def net(self) -> int:
+        """Which of the 11 cube nets is the trunk."""
+        return self.design.net
+
+    @property
+    def area(self) -> float:
+        """Flat area (mm²)."""
+        return self._pattern.area
+
+    @property
+    def size(self) -> tuple[float, float]:
+        """Flat width and height of the blank (mm), arcs included."""
+        x0, y0, x1, y1 = self._pattern.bounds
+        return (x1 - x0, y1 - y0)
+
+    @property
+    def n_steps(self) -> int:
+        """Steps of the folding sequence: :meth:`folded` takes ``t`` in ``[0, n_steps]``."""
+        return self._sequence().n_steps
+
+    def _sequence(self):
+        seq = self._memo.get("sequence")
+        if seq is None:
+            from .folding import folding_sequence
+
+            seq = self._memo["sequence"] = folding_sequence(self._pattern)
+        return seq
+
+    @property
+    def mechanisms(self) -> tuple[CartonMechanism, ...]:
+        """Every mechanism with its name, site, parameters and ranges."""
+        out = []
+        for i, m in enumerate(self.design.mechanisms):
+            mech = self.design.bind(m)
+            ranges = {k: (float(lo), float(hi)) for k, (lo, hi) in mech.ranges().items()}
+            out.append(CartonMechanism(i, _mech_name(m), m.type, m.face, m.edge, type(mech).opening,
+                                       MappingProxyType(dict(m.params)), MappingProxyType(ranges)))
+        return tuple(out)
+
+    def mechanism(self, key: int | str) -> CartonMechanism:
+        """A mechanism by index, by name (``glue_tab_left_front``), or by type when
+        the design has only one of that type (``"tuck_and_tongue"``).
+
+        Raises:
+            ValueError: no such mechanism, or a type that is not unique.
+        """
+        mechs = self.mechanisms
+        if isinstance(key, (int, np.integer)) and not isinstance(key, bool):
+            if not 0 <= key < len(mechs):
+                raise ValueError(f"mechanism index must be in [0, {len(mechs)}), got {key!r}")
+            return mechs[int(key)]
+        if not isinstance(key, str):
+            raise ValueError(f"mechanism must be an index or a name, got {key!r}")
+        for m in mechs:
+            if m.name == key:
+                return m
+        of_type = [m for m in mechs if m.type == key]
+        if len(of_type) == 1:
+            return of_type[0]
+        names = ", ".join(m.name for m in mechs)
+        if of_type:
+            raise ValueError(f"the design has {len(of_type)} {key} mechanisms; name one of them: {names}")
+        raise ValueError(f"no mechanism {key!r}; this design has {names}")
+
+    # -- new cartons ---------------------------------------------------------
+    def with_params(self, mechanism: int | str, params: Mapping[str, float] | None = None, /,
+                    **kwargs: float) -> "Carton":
+        """A new carton with some parameters of one mechanism changed.
+
+        Args:
+            mechanism: index, name or (unique) type, as for :meth:`mechanism`.
+            params, kwargs: new parameter values (mm); the others are kept.
+
+        The new design is checked against the mechanism's ranges and
+        constraints and must pass the full audit (no overlapping flat panels,
+        a closed box, a collision-free folding sequence). Its ``seed`` is None:
+        the seed no longer reproduces it.
+
+        Raises:
+            ValueError: an unknown mechanism or parameter, a value that is not a
+                finite number, out of range, violating a constraint, or a
+                carton that fails the audit.
+        """
+        m = self.mechanism(mechanism)
+        changes: dict[str, Any] = {}
+        if params is not None:
+            if not isinstance(params, Mapping):
+                raise ValueError("params must be a mapping of parameter name to value")
+            changes.update(params)
+        for k, v in kwargs.items():
+            if k in changes:
+                raise ValueError(f"parameter {k} given twice")
+            changes[k] = v
+        if not changes:
+            raise ValueError(f"{m.name}: no parameter given; it has {', '.join(m.params)}")
+        unknown = [k for k in changes if k not in m.params]
+        if unknown:
+            raise ValueError(f"{m.name} has no parameter {', '.join(map(repr, unknown))}; "
+                             f"it has {', '.join(m.params)}")
+        new = dict(m.params)
+        for k, v in changes.items():
+            new[k] = _number(v, f"{m.name}.{k}")
+        spec = self.design.mechanisms[m.index].with_params(new)
+        mechs = list(self.design.mechanisms)
+        mechs[m.index] = spec
+        design = Design(self.dims, self.design.creases, tuple(mechs), None)
+        bad = design.bind(spec).violations(spec.param_dict)
+        if bad:
+            raise ValueError(f"{m.name}: " + "; ".join(bad))
+        try:
+            pattern = build_pattern(design)
+        except DesignError as e:
+            raise ValueError(f"{m.name}: {e}") from None
+        from .audit import audit
+
+        report = audit(pattern)
+        if not report.ok:
+            raise ValueError(f"{m.name}: the changed carton fails the audit: "
+                             + "; ".join(f"{c.name} ({c.detail})" for c in report.failed))
+        return Carton.from_pattern(pattern)
+
+    def with_seed(self, seed: int) -> "Carton":
+        """A new carton for the same box, synthesized with another seed."""
+        length, width, height = self.dims.as_tuple()
+        return Carton(length, width, height, seed=seed)
+
+    # -- geometry ------------------------------------------------------------------
+    @property
+    def flat(self) -> Flat:
+        """The flat pattern as build123d faces and edges, cut and crease separated.
+
+        New objects on every access (see :class:`Flat`).
+        """
+        from build123d import Color, Edge, Vector, Wire
+
+        from .geometry.assembly import panel_part
+        from .outline import arc_midpoint
+
+        pat = self._pattern
+        v = pat.vertices
+
+        def edge(a: int, b: int, bulge: float, label: str, color) -> "Edge":
+            pa, pb = v[a], v[b]
+            va, vb = Vector(float(pa[0]), float(pa[1]), 0.0), Vector(float(pb[0]), float(pb[1]), 0.0)
+            if bulge:
+                mid = arc_midpoint(pa, pb, float(bulge))
+                e = Edge.make_three_point_arc(va, Vector(float(mid[0]), float(mid[1]), 0.0), vb)
+            else:
+                e = Edge.make_line(va, vb)
+            e.label = label
+            e.color = Color(*color)
+            return e
+
+        panels = tuple(panel_part(pat, i) for i in range(len(pat.panels)))
+        crease_of = {frozenset(p.crease): i for i, p in enumerate(pat.panels) if p.crease is not None}
+        cut, creases, slits, reverse = [], [], [], []
+        for a, b, kind, bulge, i, j in pat.edges:
+            if kind in "MV":
+                e = edge(a, b, bulge, pat.panels[crease_of[frozenset((a, b))]].name, CREASE_COLOR)
+                creases.append(e)
+                if kind == "V":
+                    reverse.append(e)
+            else:
+                e = edge(a, b, bulge, pat.panels[i].name, CUT_COLOR)
+                cut.append(e)
+                if kind == "C":
+                    slits.append(e)
+        outline = []
+        for k, loop in enumerate(pat.cut_loops):
+            w = Wire([edge(a, b, bl, "outline", CUT_COLOR) for a, b, bl in loop])
+            w.label = "outline" if k == 0 else f"outline_{k}"
+            outline.append(w)
+        return Flat(panels, tuple(cut), tuple(creases), tuple(slits), tuple(reverse), tuple(outline))
+
+    def folded(self, t: float | str | None = None, *, thickness: float = 0.0, gap: float = 0.0) -> "Compound":
+        """The carton as a build123d ``Compound`` assembly (a hinge hierarchy).
+
+        Args:
+            t: fold time in ``[0, n_steps]`` (0 flat, each step one fold of the
+                sequence; fractions are part-way), ``None`` or ``"closed"`` for
+                the closed carton, ``"flat"`` for 0.
+            thickness: board thickness in mm; panels become thin solids on the
+                inside of their printed side (0: faces).
+            gap: distance between stacked flaps when larger than ``thickness``.
+
+        The closed box occupies ``[0, L] x [0, W] x [0, H]``. The root node is
+        labelled ``carton``; each crease is a node ``<panel>_hinge`` holding the
+        panel's part (labelled with the panel name and coloured by role) and the
+        nodes of the panels hanging on it (see :mod:`cartonist.geometry.assembly`).
+
+        Raises:
+            ValueError: a fold time out of range, or a bad thickness or gap.
+        """
+        from .geometry.assembly import assembly
+
+        return assembly(self._pattern, t, thickness=thickness, gap=gap, sequence=self._sequence())
+
+    def show(self, t: float | str | None = None, **options: Any) -> "Compound":
+        """Show the carton in the OCP viewer (see :func:`cartonist.viewer.show`)."""
+        from .viewer import show
+
+        return show(self._pattern, t, **options)
+
+    # -- evaluation -----------------------------------------------------------
+    @property
+    def metrics(self) -> dict[str, float]:
+        """Every registered metric (a new dict each time): ``efficiency``, ``ease``,
+        ``stability``, ``weakest`` and any added with
+        :func:`cartonist.metrics.register_metric`."""
+        from .metrics import evaluate, metric_names
+
+        return evaluate(self._pattern, metric_names())
+
+    def audit(self) -> "AuditReport":
+        """The full audit (design, flat, closed and folding checks)."""
+        from .audit import audit
+
+        return audit(self._pattern)
+
+    # -- files -----------------------------------------------------------------
+    def to_json(self) -> str:
+        """``design.json`` text."""
+        return self.design.to_json()
+
+    def export_json(self, path: str | os.PathLike) -> Path:
+        """Write ``design.json`` to ``path`` (atomically); returns the path."""
+        return self._write(path, self.to_json().encode("utf-8"))
+
+    def export_dxf(self, path: str | os.PathLike, *, layers: Any = None) -> Path:
+        """Write the DXF dieline (R2010, mm; ``layers``: a preset name, a file or a layer map)."""
+        return self._export("dxf", path, layers=layers)
+
+    def export_svg(self, path: str | os.PathLike, *, labels: bool = True, layers: Any = None) -> Path:
+        """Write the SVG dieline (1 user unit = 1 mm), with panel labels unless ``labels=False``."""
+        if not isinstance(labels, bool):
+            raise ValueError("labels must be True or False")
+        return self._export("svg", path, labels=labels, layers=layers)
+
+    def export_pdf(self, path: str | os.PathLike, *, paper: str = "fit", layers: Any = None) -> Path:
+        """Write the 1:1 PDF (``paper``: ``fit``, ``a4`` or ``letter``, tiled)."""
+        from .exchange.pdf import PAPERS
+
+        if not isinstance(paper, str) or paper.strip().lower() not in PAPERS:
+            raise ValueError(f"unknown paper {paper!r}; choose from {', '.join(PAPERS)}")
+        return self._export("pdf", path, paper=paper.strip().lower(), layers=layers)
+
+    def export_cf2(self, path: str | os.PathLike, *, layers: Any = None) -> Path:
+        """Write the CF2 die file."""
+        return self._export("cf2", path, layers=layers)
+
+    def export_fold(self, path: str | os.PathLike) -> Path:
+        """Write the FOLD 1.2 file (crease pattern and folded form)."""
+        return self._export("fold", path)
+
+    def export_step(self, path: str | os.PathLike, *, t: float | str | None = None, thickness: float = 0.0,
+                    flat: bool = False) -> Path:
+        """Write a STEP assembly: the carton at fold time ``t`` (closed by default),
+        or the flat pattern with ``flat=True``; ``thickness`` as for :meth:`folded`."""
+        if not isinstance(flat, bool):
+            raise ValueError("flat must be True or False")
+        if flat:
+            if t is not None:
+                raise ValueError("give either flat=True or a fold time t, not both")
+            return self._export("step-flat", path, thickness=thickness)
+        return self._export("step", path, fold_at=t, thickness=thickness)
+
+    def export(self, path: str | os.PathLike, **options: Any) -> Path:
+        """Write ``path`` in the format its suffix names (see :data:`EXPORT_SUFFIXES`).
+
+        ``options`` go to the matching ``export_*`` method.
+
+        Raises:
+            ValueError: an unknown suffix, a bad option, or a path that cannot be written.
+        """
+        suffix = Path(os.fspath(path)).suffix.lower()
+        fmt = EXPORT_SUFFIXES.get(suffix)
+        if fmt is None:
+            raise ValueError(f"cannot tell the format of {os.fspath(path)!r} from its suffix; "
+                             f"use one of {', '.join(EXPORT_SUFFIXES)}")
+        method = getattr(self, f"export_{fmt}")
+        try:
+            return method(path, **options)
+        except TypeError as e:
+            raise ValueError(f"{fmt} export: {e}") from None
+
+    def _export(self, fmt: str, path: str | os.PathLike, **options: Any) -> Path:
+        from .exchange import render
+
+        target = _check_path(path)
+        data = render(fmt, self._pattern, **{k: v for k, v in options.items() if v is not None})
+        return self._write(target, data)
+
+    @staticmethod
+    def _write(path: str | os.PathLike | Path, data: bytes) -> Path:
+        from .atomic import write_bytes
+
+        target = _check_path(path)
+        try:
+            write_bytes(target, data)
+        except OSError as e:
+            raise ValueError(f"cannot write {target}: {e.strerror or e}") from None
+        return target
+
+
+def _mech_name(m) -> str:
+    return f"{m.type}_{m.face}_{m.edge}"
+
+
+def _check_path(path: str | os.PathLike) -> Path:
+    """``path`` as a Path that can be written, or ValueError."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise ValueError(f"path must be a str or path-like, got {type(path).__name__}")
+    text = os.fspath(path)
+    if isinstance(text, bytes) or not text.strip():
+        raise ValueError(f"bad file name {text!r}")
+    p = Path(text)
+    if p.is_dir() or text.endswith(("/", os.sep)):
+        raise ValueError(f"{p} is a folder, not a file")
+    parent = p.parent
+    if not parent.is_dir():
+        raise ValueError(f"folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"cannot write in folder {parent}")
+    if p.exists() and not p.is_file():
+        raise ValueError(f"{p} exists and is not a regular file")
+    return p
