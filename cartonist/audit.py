@@ -96,7 +96,7 @@ def check_flat(pattern: Pattern) -> list[Check]:
                         off = v[w] - v[a]
                         if abs(off[0] * d[1] - off[1] * d[0]) > tol:
                             bad.append(f"{pi.name} & {pj.name} share an edge off their crease")
-            else:
+            elif not any({i, j} == {c[2], c[3]} for c in pattern.closures):
                 bad.append(f"{pi.name} & {pj.name} share an edge but no crease")
     out.append(_check("flat: adjacent panels share exactly their crease", bad))
     return out
@@ -120,7 +120,7 @@ def check_closed(pattern: Pattern) -> list[Check]:
             off_face.append(f"{p.name} (on {p.face}, which the target lacks)")
             continue
         origin, u, w, n = solid.frame(p.face)
-        if np.abs(r[:, 2] - n).max() > 1e-9:
+        if np.abs(r[:, 2] - n * _printed_sign(pattern, i)).max() > 1e-9:
             orient.append(p.name)
         pts = apply(m, pattern.panel_outline(i, 16))
         all_pts.append(pts)
@@ -130,7 +130,7 @@ def check_closed(pattern: Pattern) -> list[Check]:
     out = [
         _check("closed: panel motions are rigid", rigid),
         _check("closed: every panel lies on its target face, inside its outline", off_face),
-        _check("closed: printed side of every panel faces outward", orient),
+        _check("closed: printed side of every panel faces outward (unless folded back over)", orient),
     ]
     trunk_bad = []
     for i, p in enumerate(pattern.panels):
@@ -143,6 +143,13 @@ def check_closed(pattern: Pattern) -> list[Check]:
                        for g in got)):
             trunk_bad.append(p.name)
     out.append(_check("closed: each trunk face coincides with its target face", trunk_bad))
+    open_closures = []
+    for a, b, i, j in pattern.closures:
+        seg_i = apply(pattern.motions[i], pattern.vertices[[a, b]])
+        seg_j = apply(pattern.motions[j], pattern.vertices[[a, b]])
+        if np.abs(seg_i - seg_j).max() > tol:
+            open_closures.append(f"{pattern.panels[i].name} / {pattern.panels[j].name}")
+    out.append(_check("closed: closure creases (panels joined without hanging on each other) meet", open_closures))
     uncovered = []
     for f in solid.names:
         if f in pattern.design.open_faces:
@@ -168,6 +175,18 @@ def check_closed(pattern: Pattern) -> list[Check]:
         f"folded bounding box {np.round(lo, 6).tolist()}..{np.round(hi, 6).tolist()}"]
     out.append(_check(f"closed: folded bounding box is {size} mm", bbox))
     return out
+
+
+def _printed_sign(pattern: Pattern, i: int) -> int:
+    """+1 when panel i shows its printed side outward, -1 when a fold of 180
+    degrees on its way from the root turned it over (a gusset laid back flat)."""
+    sign = 1
+    p = pattern.panels[i]
+    while p.parent is not None:
+        if abs(abs(p.fold_angle) - 180.0) < 1e-9:
+            sign = -sign
+        p = pattern.panels[p.parent]
+    return sign
 
 
 def check_folding(pattern: Pattern) -> list[Check]:

@@ -55,7 +55,7 @@ class FoldStep:
     """One step of the folding sequence."""
 
     label: str
-    kind: str  # "trunk", "glue_tab", "tuck_and_tongue" or "lock_123": weights key
+    kind: str  # "trunk" or a mechanism type ("glue_tab", "tuck_and_tongue", ...): weights key
     rotations: tuple[Rotation, ...]
 
     @property
@@ -212,7 +212,8 @@ class FoldSequence:
                 before = mot[arrive[i] * (per_step + 2) + per_step, i]  # last sample before arrival
                 m1 = pat.motions[i]
                 c = pat.panel_outline(i, 4).mean(axis=0)
-                side[i] = float((_apply(before, c[None]) - _apply(m1, c[None]))[0] @ m1[:3, 2])
+                outward = pat.solid.normal(pat.panels[i].face)
+                side[i] = float((_apply(before, c[None]) - _apply(m1, c[None]))[0] @ outward)
                 if abs(side[i]) <= pat.tol:  # slid in within the plane: free to stack where it works
                     side[i] = 1.0 if pat.panels[i].side == "outside" else -1.0
         stacks: dict[str, list[int]] = {}
@@ -398,9 +399,27 @@ def _plan(pattern: Pattern, late_dust_flaps: bool = False, early_pieces: bool = 
         q = panels[i].parent
         return q is not None and solid.source_of(panels[q].face) == solid.source_of(panels[i].face)
 
+    gussets = {}  # wall -> (wall A, wall B, triangle on A, triangle on B)
+    for mi, m in enumerate(design.mechanisms):
+        if m.type == "corner_gusset":
+            tris = [i for i, p in enumerate(panels) if p.mechanism == mi]
+            ta = next(i for i in tris if panels[panels[i].parent].name == m.face)
+            tb = next(i for i in tris if i != ta)
+            g = (panels[ta].parent, panels[tb].parent, ta, tb)
+            gussets[g[0]] = gussets[g[1]] = g
+
     done: set[int] = set()
     for f in order:
         if f in done:
+            continue
+        if f in gussets:  # two walls rise together while their corner gusset buckles
+            wa, wb, ta, tb = gussets[f]
+            prefold(wa)
+            prefold(wb)
+            steps.extend(_gusset_steps(pat, wa, wb, ta, tb))
+            flaps_of(wa, False)
+            flaps_of(wb, False)
+            done.update((wa, wb))
             continue
         if early_pieces:  # the pieces hanging on f (an L-step, a rounded corner) take shape first
             chain, todo = [], [i for i in order if panels[i].parent == f and piece_of_parent(i)]
@@ -454,6 +473,50 @@ def _plan(pattern: Pattern, late_dust_flaps: bool = False, early_pieces: bool = 
     return seq
 
 
+def _gusset_steps(pat: Pattern, wa: int, wb: int, ta: int, tb: int, parts: int = 6) -> list[FoldStep]:
+    """Walls A and B rise together; the gusset's two triangles follow.
+
+    Keeping the square's diagonal closed fixes the triangles' angles for each
+    wall angle: they are solved (least squares) at ``parts`` wall angles and
+    the steps interpolate between them, so the diagonal closes exactly at every
+    step boundary. The square buckles outward into a fin, which a last step
+    lays flat against A's outside, a rigid turn about the corner edge.
+    """
+    from scipy.optimize import least_squares
+
+    from .pattern import hinge_rotation
+
+    panels, v = pat.panels, pat.vertices
+    apex = next(q for q in panels[ta].vertices if q in panels[tb].vertices and q not in panels[wa].vertices)
+
+    def hinge(i, angle):
+        a, b = panels[i].crease
+        return hinge_rotation(v[a], v[b], angle)
+
+    def gap(theta, al, ga):
+        pa = (hinge(wa, theta) @ hinge(ta, al))[:3] @ np.array([*v[apex], 0.0, 1.0])
+        pb = (hinge(wb, theta) @ hinge(tb, ga))[:3] @ np.array([*v[apex], 0.0, 1.0])
+        return pa - pb
+
+    wall = panels[wa].fold_angle
+    labels = f"{panels[wa].name} and {panels[wb].name}"
+    angles = [(0.0, 0.0, 0.0)]
+    guess = np.array([-1.0, -1.0])
+    for theta in np.linspace(0.0, wall, parts + 1)[1:]:
+        fit = least_squares(lambda z: gap(theta, *z), guess, xtol=1e-12, ftol=1e-12)
+        guess = fit.x
+        angles.append((float(theta), float(fit.x[0]), float(fit.x[1])))
+    out = []
+    for k in range(parts):
+        (t0, a0, g0), (t1, a1, g1) = angles[k], angles[k + 1]
+        out.append(FoldStep(f"raise {labels}, the corner gusset buckles ({k + 1}/{parts})", "trunk", (
+            Rotation(wa, t0, t1), Rotation(wb, t0, t1), Rotation(ta, a0, a1), Rotation(tb, g0, g1))))
+    _, a_end, g_end = angles[-1]
+    out.append(FoldStep(f"gusset flat against {panels[wa].name}", "corner_gusset", (
+        Rotation(ta, a_end, panels[ta].fold_angle), Rotation(tb, g_end, panels[tb].fold_angle))))
+    return out
+
+
 def _check_complete(seq: FoldSequence) -> None:
     """Every crease reaches its closed angle (an internal invariant)."""
     end = seq.angles_at(seq.n_steps) if seq.n_steps else np.zeros(len(seq.pattern.panels))
@@ -499,12 +562,16 @@ def find_collision(seq: FoldSequence, samples_per_step: int = 6) -> Collision | 
     for i, o in enumerate(outlines):
         pad = np.vstack([o, np.repeat(o[-1:], width - len(o), axis=0)])  # repeats change no extremes
         local[i, :, :2] = pad
-        local[i, :, 2] = -layers[i] * eps
+        # outward on the face is the panel's own +z, unless it was folded back over
+        flip = 1.0 if float(pat.motions[i][:3, 2] @ pat.solid.normal(pat.panels[i].face)) >= 0 else -1.0
+        local[i, :, 2] = -layers[i] * eps * flip
         local[i, :, 3] = 1.0
     related = np.eye(n, dtype=bool)
     for i, p in enumerate(pat.panels):
         if p.parent is not None:
             related[i, p.parent] = related[p.parent, i] = True
+    for _, _, i, j in pat.closures:  # they share a (closure) crease too
+        related[i, j] = related[j, i] = True
     # samples of step k: its start, interior times and its end (each start
     # repeats the previous end, so side flips across sample gaps are seen)
     per = samples_per_step + 2

@@ -161,10 +161,38 @@ class Pattern:
                 kind = "B"
             elif key in creases:
                 kind = "M" if self.panels[creases[key]].fold_angle >= 0 else "V"
-            else:
-                kind = "C"
+            elif self.panels[i].parent == j or self.panels[j].parent == i:
+                kind = "C"  # a slit along a crease line
+            else:  # a closure crease between panels that do not hang on each other
+                kind = "M" if self.closure_angle(i, a, b) >= 0 else "V"
             out.append((a, b, kind, bulge, i, j))
         return tuple(out)
+
+    def closure_angle(self, i: int, a: int, b: int) -> float:
+        """Fold angle (degrees) of the closure crease a-b of panel ``i``.
+
+        The angle the other panel sharing the edge turns, relative to panel
+        ``i``, about the edge taken in ``i``'s counter-clockwise order;
+        positive folds away from the printed side, as for ordinary creases.
+        """
+        other = next(j for j, p in enumerate(self.panels) if j != i and a in p.vertices and b in p.vertices)
+        lp = self.panels[i].vertices
+        k = lp.index(a)
+        u, w = (a, b) if lp[(k + 1) % len(lp)] == b else (b, a)
+        rel = np.linalg.inv(self.motions[i]) @ self.motions[other]
+        axis = np.array([*(self.vertices[w] - self.vertices[u]), 0.0])
+        axis /= np.linalg.norm(axis)
+        r = rel[:3, :3]
+        angle = math.degrees(math.atan2(float(axis @ np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])) / 2,
+                                        (np.trace(r) - 1) / 2))
+        return angle if abs(abs(angle) - 180.0) > 1e-6 else 180.0
+
+    @cached_property
+    def closures(self) -> tuple[tuple[int, int, int, int], ...]:
+        """Closure creases as ``(v0, v1, panel, other_panel)``: creases between
+        panels that do not hang on each other (a corner gusset's diagonal)."""
+        return tuple((a, b, i, j) for a, b, kind, _, i, j in self.edges
+                     if j >= 0 and kind in "MV" and self.panels[i].parent != j and self.panels[j].parent != i)
 
     def crease_segments(self) -> np.ndarray:
         """Flat crease segments, shape (k, 2, 2)."""
@@ -326,6 +354,7 @@ def _build(design: Design) -> Pattern:
     vectors: list[tuple[int, int, np.ndarray]] = []
     mech_panels = []  # (mechanism index, PanelSpec, vertex ids, host face, crease ids, fold angle)
     for mi, mech in enumerate(mechs):
+        shared_apex = None  # a corner gusset's two triangles share their far corner
         for spec in mech.panels(design.mechanisms[mi].param_dict):
             host, nb = spec.host
             k = solid.edge_index(host, nb)
@@ -350,6 +379,13 @@ def _build(design: Design) -> Pattern:
                 else:
                     ids.append(nverts)
                     nverts += 1
+            if spec.role == "gusset":
+                k_apex = mech.apex()
+                if shared_apex is None:
+                    shared_apex = ids[k_apex]
+                else:
+                    nverts -= 1 if ids[k_apex] == nverts - 1 else 0
+                    ids[k_apex] = shared_apex
             pts = np.array(spec.outline.points)
             n = len(ids)
             for e in range(n):

@@ -22,7 +22,10 @@ Targets (:class:`Target`), which combine where their geometry allows:
   the strips meet the top and bottom along curved edges closed by zig-zag tabs
   (one tooth per strip, see :mod:`cartonist.mechanisms.zigzag_tab`);
 * ``open=(faces...)``: an open container, those faces (and the mechanisms that
-  only served them) deleted; the audit then checks the faces that remain.
+  only served them) deleted; the audit then checks the faces that remain;
+* ``crease_corner=(wall_a, wall_b)``: the paper's Fig. 16(a), the corner
+  between two walls that both hang on the bottom closed by a folding gusset
+  instead of a gluing tab (:mod:`cartonist.mechanisms.corner_gusset`).
 
 A design.json of a retargeted design stores the source design and the target;
 loading it repeats the retargeting, so it regenerates the same geometry.
@@ -61,6 +64,7 @@ class Target:
     step: tuple[str, float, float] | None = None
     round_corner: tuple[str, str, float, int] | None = None
     open: tuple[str, ...] = ()
+    crease_corner: tuple[str, str] | None = None
 
     def problems(self, dims: Dims) -> list[str]:
         out = []
@@ -95,6 +99,12 @@ class Target:
                 ext = {w: (L if w in ("front", "rear") else W) for w in WALLS}
                 if r >= min(ext[a], ext[b]):
                     out.append(f"corner radius {r:g} must be smaller than both walls")
+        if self.crease_corner is not None:
+            cc = self.crease_corner
+            if len(cc) != 2 or cc[0] not in WALLS or cc[1] not in WALLS or cc[1] not in neighbours(cc[0]):
+                out.append("crease_corner must be two neighbouring walls")
+            elif self.top is not None or self.slant or self.step is not None or self.round_corner is not None:
+                out.append("a crease corner needs square, straight walls: combine it with open faces only")
         if len(set(self.open)) != len(self.open) or any(f not in FACES for f in self.open):
             out.append(f"open faces must be distinct names among {list(FACES)}")
         elif "bottom" in self.open:
@@ -121,13 +131,15 @@ class Target:
             d["round_corner"] = list(self.round_corner)
         if self.open:
             d["open"] = list(self.open)
+        if self.crease_corner is not None:
+            d["crease_corner"] = list(self.crease_corner)
         return d
 
     @classmethod
     def from_dict(cls, data: Any) -> "Target":
         if not isinstance(data, dict):
             raise DesignError("target must be an object")
-        extra = set(data) - {"top", "slant", "step", "round_corner", "open"}
+        extra = set(data) - {"top", "slant", "step", "round_corner", "open", "crease_corner"}
         if extra:
             raise DesignError(f"unknown target keys {sorted(extra)}")
         try:
@@ -137,6 +149,7 @@ class Target:
                 step=None if data.get("step") is None else tuple(data["step"]),
                 round_corner=None if data.get("round_corner") is None else tuple(data["round_corner"]),
                 open=tuple(data.get("open", ())),
+                crease_corner=None if data.get("crease_corner") is None else tuple(data["crease_corner"]),
             )
         except TypeError:
             raise DesignError("target values have the wrong shape") from None
@@ -390,10 +403,23 @@ def _strip_chain(solid: Solid, a: str, b: str) -> list[str] | None:
     return chain
 
 
-def _map_mechanisms(design: Design, solid: Solid, creases, gone: set[str]) -> list[MechanismSpec]:
+def _map_mechanisms(design: Design, solid: Solid, creases, gone: set[str],
+                    crease_corner: tuple[str, str] | None = None) -> list[MechanismSpec]:
     tree = {frozenset(c) for c in creases}
     out: list[MechanismSpec] = []
+    corner = set(crease_corner) if crease_corner else None
     for m in design.mechanisms:
+        if corner and m.type == "glue_tab" and {m.face, m.edge} == corner:
+            a, b = crease_corner
+            for w in (a, b):
+                if frozenset(("bottom", w)) not in tree:
+                    raise RetargetError(f"a crease corner needs both walls hinged on the bottom, and {w} is not "
+                                        "in this net")
+            # the gusset lies against the wall with room for it
+            if solid.edge_depth(b, a) > solid.edge_depth(a, b):
+                a, b = b, a
+            out.append(MechanismSpec("corner_gusset", a, b))
+            continue
         if m.face in gone or (m.type != "glue_tab" and m.edge in gone):
             if m.type in ("tuck_and_tongue", "lock_123") and m.face not in gone:
                 raise RetargetError(f"the {m.type} on {m.face} needs the {m.edge} face, which is left open")
@@ -550,7 +576,10 @@ def _retarget_onto(design: Design, target: Target, solid: Solid, gone: set[str],
     from .pattern import _build
 
     creases = _map_creases(design, solid, gone, anchor)
-    specs = _map_mechanisms(design, solid, creases, gone)
+    specs = _map_mechanisms(design, solid, creases, gone, target.crease_corner)
+    if target.crease_corner is not None and not any(sp.type == "corner_gusset" for sp in specs):
+        raise RetargetError(f"the {'/'.join(target.crease_corner)} corner is not closed by a gluing tab in this "
+                            "design (it is a crease or an opening's seam)")
     lo, hi = solid.bbox
     dims = Dims(*(float(x) for x in np.round(hi - lo, 9)))
     rng = np.random.default_rng(design.seed or 0)

@@ -2,8 +2,8 @@
 
     python examples/retarget_pictures.py [-o docs/img]
 
-Writes ``retarget-frustum.png``, ``retarget-step.png``, ``retarget-rounded.png``
-and ``retarget-tray.png``: each the pattern (cut lines red, creases blue dashed,
+Writes ``retarget-frustum.png``, ``retarget-step.png``, ``retarget-rounded.png``,
+``retarget-tray.png`` and ``retarget-gusset.png``: each the pattern (cut lines red, creases blue dashed,
 reverse creases magenta dotted) next to the closed carton rendered offscreen.
 """
 
@@ -23,6 +23,7 @@ CASES = {
     "step": ((120, 80, 50), 7, {"step": ("front", 30, 20)}),
     "rounded": ((120, 80, 50), 1, {"round_corner": ("front", "right", 25, 5)}),
     "tray": ((150, 100, 40), 3, {"open": ("top",)}),
+    "gusset": ((120, 80, 50), 7, {"crease_corner": ("front", "right")}),
 }
 
 

@@ -197,3 +197,59 @@ def test_retarget_pictures_script(tmp_path):
     im = np.asarray(Image.open(tmp_path / "retarget-tray.png").convert("RGB"))
     assert im.shape[0] > 200 and im.shape[1] > 600
     assert (im < 200).any(axis=2).mean() > 0.02  # lines and shading, not a blank page
+
+
+def _gusset_design():
+    return retarget(synthesize((120, 80, 50), seed=7).design, Target(crease_corner=("front", "right")))
+
+
+def test_crease_corner_closes_the_corner_with_a_folding_gusset():
+    r = _gusset_design()
+    p = build_pattern(r)
+    assert audit(p).ok
+    assert not any(m.type == "glue_tab" and {m.face, m.edge} == {"front", "right"} for m in r.mechanisms)
+    gussets = [i for i, x in enumerate(p.panels) if x.role == "gusset"]
+    assert len(gussets) == 2
+    assert math.isclose(sum(p.panel_area(i) for i in gussets), 50 * 50)  # the H x H square
+    (a, b, i, j), = p.closures  # its diagonal is a crease between the two halves
+    assert {i, j} == set(gussets)
+    assert math.isclose(np.linalg.norm(p.vertices[a] - p.vertices[b]), 50 * math.sqrt(2))
+    kinds = {e[2] for e in p.edges if {e[4], e[5]} == {i, j}}
+    assert kinds <= {"M", "V"}
+    # folded back flat against the outside of the front wall, as a double layer
+    for g in gussets:
+        pts = p.closed_points(g)
+        assert np.allclose(pts[:, 1], 0, atol=1e-9) and pts[:, 0].min() >= 120 - 50 - 1e-9
+    # FOLD writes the diagonal as a crease of +-180 degrees
+    from cartonist.exchange.fold import fold_dict
+
+    f = fold_dict(p)
+    diag = [k for k, (u, w) in enumerate(f["edges_vertices"]) if {u, w} == {a, b}]
+    assert f["edges_assignment"][diag[0]] in "MV" and abs(f["edges_foldAngle"][diag[0]]) == 180
+
+
+def test_crease_corner_folds_with_the_diagonal_closed():
+    p = build_pattern(_gusset_design())
+    seq = folding_sequence(p)
+    (a, b, i, j), = p.closures
+    coupled = [k for k, s in enumerate(seq.steps) if "gusset" in s.label]
+    assert len(coupled) == 7  # six coupled steps while the walls rise, one laying the fin flat
+    worst_mid = 0.0
+    for k in coupled:
+        for t, limit in ((k, 1e-6), (k + 1, 1e-6), (k + 0.5, None)):
+            m = seq.state_at(t)
+            gap = np.abs(apply(m[i], p.vertices[[a, b]]) - apply(m[j], p.vertices[[a, b]])).max()
+            if limit is not None:
+                assert gap < limit  # exact at every step boundary
+            else:
+                worst_mid = max(worst_mid, gap)
+    assert worst_mid < 0.02 * 50  # between them the piecewise motion opens it by under 2% of H
+
+
+def test_crease_corner_preconditions_are_explained():
+    d = synthesize((120, 80, 50), seed=0).design
+    with pytest.raises(RetargetError, match="hinged on the bottom|not closed by a gluing tab"):
+        for corner in (("front", "right"), ("front", "left"), ("rear", "right"), ("rear", "left")):
+            retarget(d, Target(crease_corner=corner))
+    with pytest.raises(RetargetError, match="square, straight walls"):
+        retarget(d, Target(crease_corner=("front", "right"), top=(100, 60)))

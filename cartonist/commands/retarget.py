@@ -54,6 +54,13 @@ def _corner(text: str):
     return (walls[0], walls[1], r, k)
 
 
+def _two_walls(text: str) -> tuple[str, str]:
+    walls = tuple(t.strip() for t in str(text).split(","))
+    if len(walls) != 2 or any(w not in WALLS for w in walls):
+        raise argparse.ArgumentTypeError(f"expected two walls like front,right, got {text!r}")
+    return walls  # type: ignore[return-value]
+
+
 def _faces(text: str) -> tuple[str, ...]:
     items = tuple(t.strip() for t in str(text).split(",") if t.strip())
     bad = [t for t in items if t not in FACES]
@@ -70,9 +77,10 @@ def run(args) -> int:
 
     out = out_dir(args.output)
     target = Target(top=args.top, slant=args.slant or 0.0, step=args.step, round_corner=args.round_corner,
-                    open=tuple(dict.fromkeys(f for group in (args.open or []) for f in group)))
+                    open=tuple(dict.fromkeys(f for group in (args.open or []) for f in group)),
+                    crease_corner=args.crease_corner)
     if target == Target():
-        raise UsageError("nothing to retarget: give --top, --slant, --step, --round-corner or --open")
+        raise UsageError("nothing to retarget: give --top, --slant, --step, --round-corner, --crease-corner or --open")
     design = load_design(args.design)
     bad = target.problems(design.dims)
     if bad:
@@ -95,6 +103,8 @@ def register(sub) -> None:
     r.add_argument("--step", type=_step, metavar="WALL:DxH", help="L-shaped notch D deep, H high along WALL's top edge")
     r.add_argument("--round-corner", type=_corner, metavar="A,B:R[:K]",
                    help="round the corner between walls A and B to radius R with K strips and zig-zag tabs")
+    r.add_argument("--crease-corner", type=_two_walls, metavar="A,B",
+                   help="close the corner between walls A and B by a folding gusset instead of a glue tab")
     r.add_argument("--open", type=_faces, action="append", metavar="FACES",
                    help="leave these faces open (e.g. top) to make a tray")
     r.add_argument("-o", "--output", default="out", help="output folder (default out/)")

@@ -94,8 +94,15 @@ def fold_dict(pattern: Pattern) -> dict:
             assign.append("M" if fold >= 0 else "V")
             angle.append(-fold)
         else:
-            assign.append("C")
-            angle.append(0)
+            fa, fb = edge_faces[e][0], edge_faces[e][1]
+            if pattern.panels[fa].parent in (fb,) or pattern.panels[fb].parent in (fa,):
+                assign.append("C")  # a slit along a crease line
+                angle.append(0)
+            else:  # a closure crease (a corner gusset's diagonal)
+                ends = [x for x in (a, b) if x < len(pattern.vertices)]
+                fold = pattern.closure_angle(fa, *ends) if len(ends) == 2 else 0.0
+                assign.append("M" if fold >= 0 else "V")
+                angle.append(-fold)
 
     def r(x):
         return [round(float(c), DECIMALS) + 0.0 for c in x]

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from .base import ConstraintError, Mechanism, PanelSpec, Param, Site
+from .corner_gusset import CornerGusset
 from .glue_tab import GlueTab
 from .lock_123 import Lock123
 from .tuck_and_tongue import TuckAndTongue
 from .zigzag_tab import ZigzagTab
 
 #: type name -> mechanism class
-REGISTRY: dict[str, type[Mechanism]] = {cls.type: cls for cls in (TuckAndTongue, Lock123, GlueTab, ZigzagTab)}
+REGISTRY: dict[str, type[Mechanism]] = {cls.type: cls for cls in (TuckAndTongue, Lock123, GlueTab, ZigzagTab, CornerGusset)}
 
 OPENING_TYPES: tuple[str, ...] = tuple(t for t, c in REGISTRY.items() if c.opening)
 
@@ -23,5 +24,5 @@ def mechanism_class(type_name: str) -> type[Mechanism]:
 
 __all__ = [
     "REGISTRY", "OPENING_TYPES", "mechanism_class", "Mechanism", "PanelSpec", "Param", "Site",
-    "ConstraintError", "GlueTab", "Lock123", "TuckAndTongue", "ZigzagTab",
+    "ConstraintError", "GlueTab", "Lock123", "TuckAndTongue", "ZigzagTab", "CornerGusset",
 ]
