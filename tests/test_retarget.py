@@ -253,3 +253,28 @@ def test_crease_corner_preconditions_are_explained():
             retarget(d, Target(crease_corner=corner))
     with pytest.raises(RetargetError, match="square, straight walls"):
         retarget(d, Target(crease_corner=("front", "right"), top=(100, 60)))
+
+
+def test_retargeted_step_and_dxf_read_back(tmp_path):
+    """Exports of a retargeted carton open in real readers with the right geometry."""
+    import ezdxf
+    from build123d import import_step
+
+    from cartonist.exchange import render
+
+    p = build_pattern(retarget(synthesize((120, 80, 60), seed=1).design, Target(top=(90, 55))))
+    path = tmp_path / "folded.step"
+    path.write_bytes(render("step", p))
+    shape = import_step(str(path))
+    bb = shape.bounding_box()
+    assert np.allclose([bb.size.X, bb.size.Y, bb.size.Z], (120, 80, 60), atol=1e-3)
+    leaves = [s for s in shape.leaves] if hasattr(shape, "leaves") else []
+    assert len(leaves) == len(p.panels)
+    dxf = tmp_path / "p.dxf"
+    dxf.write_bytes(render("dxf", p))
+    doc = ezdxf.readfile(str(dxf))
+    assert not doc.audit().has_errors
+    from ezdxf.math import area as poly_area
+
+    outline = doc.modelspace().query('LWPOLYLINE[layer=="CUT"]')[0]
+    assert math.isclose(abs(poly_area(list(ezdxf.path.make_path(outline).flattening(0.001)))), p.area, rel_tol=1e-5)
