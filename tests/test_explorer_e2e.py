@@ -26,15 +26,14 @@ import pytest
 
 from .conftest import ARTIFACTS
 
-playwright_api = pytest.importorskip("playwright.sync_api")
+import playwright.sync_api as playwright_api
 
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = "/usr/bin/chromium"
 # the flags this closed network needs (see the machine notes): no background connections
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
-pytestmark = [pytest.mark.browser,
-              pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="needs Debian's chromium (.ci/run installs it)")]
+pytestmark = pytest.mark.browser
 
 
 def panel_count(pattern) -> float:
@@ -130,6 +129,8 @@ def server(ocp_port):
 
 @pytest.fixture(scope="module")
 def browser():
+    if not Path(CHROMIUM).exists():  # a failure, not a skip: these tests are requirements
+        pytest.fail(f"{CHROMIUM} is missing: apt-get install -y chromium (.ci/run does)")
     with playwright_api.sync_playwright() as p:
         b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         yield b
@@ -465,6 +466,20 @@ def test_click_in_the_scatter_moves_the_target_and_selects_designs(page):
     for name in ("efficiency", "ease"):
         assert abs(page.target(name) - page.actual(name)) <= 0.001
     assert before is not None
+
+
+def test_weights_steer_the_query(page):
+    p = page.page
+    for name in ("ease", "stability", "panels"):
+        p.fill(f"#weight-{name}", "0")
+    p.wait_for_function("() => ['ease', 'stability', 'panels'].every(n => +window.trame.state.get('weights')[n] === 0)")
+    page.slider_key("efficiency", "End")
+    # only W counts now: the design with the best W of the space, whatever the other targets
+    p.wait_for_function("() => document.querySelector('#row-efficiency .cx-actual-norm').innerText === '1.000'",
+                        timeout=10000)
+    for name in ("ease", "stability", "panels"):
+        p.fill(f"#weight-{name}", "1")
+    p.wait_for_function("() => ['ease', 'stability', 'panels'].every(n => +window.trame.state.get('weights')[n] === 1)")
 
 
 def test_browser_input_is_validated(page, server):

@@ -600,6 +600,15 @@ class ExplorerApp:
     def _on_weights(self, weights, **_) -> None:
         before = dict(self.session.weights)
         clean = self.session.set_weights(weights)
+        if isinstance(weights, dict):
+            asked = {n: parse_number(weights.get(n)) for n in clean}
+            clamped = any(v is not None and v != clean[n] for n, v in asked.items())
+            if clamped:  # out of range, or all zero: show what is used (a field being typed in is left alone)
+                self.state.weights = {n: (clean[n] if asked[n] is not None else weights.get(n)) for n in clean}
+                if all(v == 0 for v in asked.values() if v is not None):
+                    self._message("At least one weight must be above 0")
+        else:
+            self.state.weights = clean
         if clean != before:
             self._schedule_query()
 
