@@ -55,7 +55,7 @@ if TYPE_CHECKING:  # pragma: no cover - types only; build123d is imported lazily
     from build123d import Compound, Edge, Face, Wire
 
     from .audit import AuditReport
-    from .fit import FitResult
+    from .folding import FoldSequence
     from .space import DesignSpace
 
 __all__ = ["Carton", "CartonMechanism", "Flat", "EXPORT_SUFFIXES"]
@@ -305,6 +305,12 @@ class Carton:
     def __delattr__(self, name: str) -> None:
         raise AttributeError("Carton is immutable")
 
+    def __copy__(self) -> "Carton":
+        return self  # immutable
+
+    def __deepcopy__(self, memo: dict) -> "Carton":
+        return self
+
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Carton) and other._pattern.design == self._pattern.design
 
@@ -361,7 +367,7 @@ class Carton:
         """Steps of the folding sequence: :meth:`folded` takes ``t`` in ``[0, n_steps]``."""
         return self._sequence().n_steps
 
-    def _sequence(self):
+    def _sequence(self) -> "FoldSequence":
         seq = self._memo.get("sequence")
         if seq is None:
             from .folding import folding_sequence

@@ -43,12 +43,17 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Mapping
+from typing import TYPE_CHECKING, Any, Iterator, Mapping
 
 import numpy as np
 
 from .box import Dims
 from .pattern import Pattern
+
+if TYPE_CHECKING:  # pragma: no cover - build123d is imported lazily
+    from build123d import Compound, Shape
+
+    from .carton import Carton
 
 __all__ = ["SUFFIXES", "ProductBox", "FitResult", "read_product", "as_shape", "bounding_box", "inside_dims",
            "fit_product", "fit_step_bytes"]
@@ -131,7 +136,7 @@ def _check_file(path: str | os.PathLike) -> tuple[Path, str]:
     return p, kind
 
 
-def read_product(path: str | os.PathLike):
+def read_product(path: str | os.PathLike) -> "Shape":
     """Read a product from a STEP (``.step``/``.stp``), STL or BREP (``.brep``/``.brp``) file.
 
     Returns a build123d shape: the solids of a STEP or BREP file, or the
@@ -159,7 +164,7 @@ def read_product(path: str | os.PathLike):
     return _checked(shape, kind, str(p))
 
 
-def _triangles(shape) -> int:
+def _triangles(shape: "Shape") -> int:
     from OCP.BRep import BRep_Tool
     from OCP.TopLoc import TopLoc_Location
 
@@ -171,7 +176,7 @@ def _triangles(shape) -> int:
     return n
 
 
-def _checked(shape, kind: str, where: str):
+def _checked(shape: "Shape", kind: str, where: str) -> "Shape":
     """``shape`` if it is a usable product, else ValueError."""
     import build123d as bd
 
@@ -202,7 +207,7 @@ def _checked(shape, kind: str, where: str):
     return shape
 
 
-def as_shape(product: Any):
+def as_shape(product: Any) -> "Shape":
     """A build123d shape from a path, a build123d shape, a CadQuery shape or
     Workplane, or a raw ``TopoDS_Shape`` (checked as :func:`read_product` checks files).
 
@@ -260,13 +265,13 @@ class ProductBox:
         return float(np.prod(self.extent))
 
 
-def _location(m: np.ndarray):
+def _location(m: np.ndarray) -> Any:
     from .geometry.assembly import location
 
     return location(m)
 
 
-def _points(shape) -> np.ndarray:
+def _points(shape: "Shape") -> np.ndarray:
     """Points whose convex hull approximates the product's (tessellation and vertices)."""
     bb = shape.bounding_box(optimal=True)
     size = max(bb.size.X, bb.size.Y, bb.size.Z)
@@ -331,7 +336,7 @@ def _volume(r: np.ndarray, pts: np.ndarray) -> float:
     return float(np.prod(q.max(axis=0) - q.min(axis=0)))
 
 
-def _occ_obb(shape) -> np.ndarray | None:
+def _occ_obb(shape: "Shape") -> np.ndarray | None:
     from OCP.BRepBndLib import BRepBndLib
     from OCP.Bnd import Bnd_OBB
 
@@ -360,7 +365,7 @@ def _nearest_world(r: np.ndarray) -> np.ndarray:
     return r @ best
 
 
-def oriented_axes(shape) -> np.ndarray:
+def oriented_axes(shape: "Shape") -> np.ndarray:
     """Axes (columns of a rotation) of the minimal-volume oriented box found (see the module docstring)."""
     from scipy.spatial import ConvexHull, QhullError
 
@@ -394,7 +399,7 @@ def oriented_axes(shape) -> np.ndarray:
     return r
 
 
-def bounding_box(shape, oriented: bool = False) -> ProductBox:
+def bounding_box(shape: "Shape", oriented: bool = False) -> ProductBox:
     """The product's axis-aligned box, or its minimal-volume oriented box.
 
     >>> from build123d import Axis, Box
@@ -463,7 +468,7 @@ class FitResult:
             product's box centred in the carton's.
     """
 
-    product: Any
+    product: "Shape"
     box: ProductBox
     clearance: float
     dims: Dims
@@ -471,13 +476,13 @@ class FitResult:
     placement: np.ndarray = field(repr=False)
 
     @property
-    def carton(self):
+    def carton(self) -> "Carton":
         """The carton as a :class:`cartonist.carton.Carton`."""
         from .carton import Carton
 
         return Carton.from_pattern(self.pattern)
 
-    def placed_product(self):
+    def placed_product(self) -> "Compound":
         """The product moved into the carton's frame, labelled ``product``."""
         import build123d as bd
 
@@ -486,7 +491,7 @@ class FitResult:
         placed.color = bd.Color(*PRODUCT_COLOR)
         return placed
 
-    def assembly(self, t=None, *, thickness: float = 0.0):
+    def assembly(self, t: float | str | None = None, *, thickness: float = 0.0) -> "Compound":
         """``fit``: the carton's assembly (closed, or at fold time ``t``) and the placed product."""
         import build123d as bd
 
@@ -495,7 +500,7 @@ class FitResult:
         carton = assembly(self.pattern, t, thickness=thickness)
         return bd.Compound(children=[carton, self.placed_product()], label="fit")
 
-    def step_bytes(self, t=None, *, thickness: float = 0.0) -> bytes:
+    def step_bytes(self, t: float | str | None = None, *, thickness: float = 0.0) -> bytes:
         """A reproducible STEP file of :meth:`assembly`."""
         return fit_step_bytes(self, t, thickness=thickness)
 
@@ -553,7 +558,8 @@ def fit_product(product: Any, clearance: float = 2.0, *, oriented: bool = False,
     return FitResult(shape, box, c, dims, pattern, placement_matrix(box, dims))
 
 
-def _pick(dims: Dims, target, weights, space, seed: int, samples: int, workers) -> Pattern:
+def _pick(dims: Dims, target: Mapping[str, float], weights: Mapping[str, float] | None, space: Any, seed: int,
+          samples: int, workers: int | None) -> Pattern:
     from .space import DesignSpace
 
     if space is None:
@@ -568,7 +574,7 @@ def _pick(dims: Dims, target, weights, space, seed: int, samples: int, workers) 
     return space.query(dict(target), weights, k=1)[0].pattern
 
 
-def fit_step_bytes(fit: FitResult, t=None, *, thickness: float = 0.0) -> bytes:
+def fit_step_bytes(fit: FitResult, t: float | str | None = None, *, thickness: float = 0.0) -> bytes:
     """``folded.step`` with the product: root ``fit`` holding ``carton`` and ``product``."""
     import io
 

@@ -65,6 +65,9 @@ def test_immutable(lock7):
         m.params["foot_w"] = 1.0  # read-only mapping
     with pytest.raises(AttributeError):
         m.index = 3  # frozen
+    import copy
+
+    assert copy.copy(lock7) is lock7 and copy.deepcopy(lock7) is lock7
     d = lock7.metrics
     d["efficiency"] = -1
     assert lock7.metrics["efficiency"] > 0  # a new dict each time

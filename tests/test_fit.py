@@ -292,3 +292,31 @@ def test_fit_command_is_quiet_on_occ_errors(files, tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 2 and r.stdout == ""
     assert r.stderr.count("\n") == 1 and r.stderr.startswith("cartonist: error:")
+
+
+def test_fit_command_unreadable_file(files, tmp_path, capsys, monkeypatch):
+    import cartonist.fit as fit_mod
+
+    def denied(*a, **k):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(fit_mod, "open", denied, raising=False)
+    out = tmp_path / "o"
+    assert main(["fit", str(files["box.step"]), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "cannot read (Permission denied)" in err and err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_fit_command_targets_a_custom_metric(files, tmp_path):
+    from cartonist.metrics import unregister_metric
+    from cartonist.space import DesignSpace
+
+    out = tmp_path / "o"
+    try:
+        assert main(["fit", str(files["box.step"]), "--metric", "overlap=cartonist.metrics:stability",
+                     "--target", "overlap=1", "--samples", "8", "--formats", "svg", "-o", str(out)]) == 0
+    finally:
+        unregister_metric("overlap")
+    eight = DesignSpace.build((44, 34, 24), n=8, workers=1, progress=False)
+    assert load_design(out / "design.json") == eight.query({"stability": 1.0})[0].design
