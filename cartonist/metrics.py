@@ -110,7 +110,12 @@ def flat_bounds(pattern: Pattern) -> tuple[float, float, float, float]:
 
 
 def box_surface(pattern: Pattern) -> float:
-    """Surface area of the closed box, ``2 (LW + WH + HL)``."""
+    """Surface the carton covers: ``2 (LW + WH + HL)`` for a box (for a design
+    on another solid, its faces' area less any open faces)."""
+    solid = _other_solid(pattern.design)
+    if solid is not None:
+        open_faces = getattr(pattern.design, "open_faces", ())
+        return float(solid.area - sum(solid.face_area(f) for f in open_faces))
     length, width, height = pattern.dims.as_tuple()
     return 2.0 * (length * width + width * height + height * length)
 
@@ -118,6 +123,29 @@ def box_surface(pattern: Pattern) -> float:
 def stability(pattern: Pattern) -> float:
     """``S = Area(P) - 2 (d0 d1 + d1 d2 + d2 d0)``, the overlap area (paper, eq. 3)."""
     return float(pattern.area - box_surface(pattern))
+
+
+def _bind(design, spec):
+    bind = getattr(design, "bind", None)
+    return bind(spec) if bind is not None else spec.bind(design.dims)
+
+
+def _other_solid(design):
+    """The solid of a design that closes onto something else than its L x W x H box, else None."""
+    from .design import Design
+
+    own = getattr(type(design), "solid", None)
+    if own is None or own is getattr(Design, "solid", None):
+        return None
+    return design.solid
+
+
+def _face_area(design, face: str) -> float:
+    solid = _other_solid(design)
+    if solid is not None:
+        return float(solid.face_area(face))
+    su, sv = face_size(face, design.dims)
+    return su * sv
 
 
 def mechanism_overlaps(pattern: Pattern) -> list[float]:
@@ -132,16 +160,15 @@ def mechanism_overlaps(pattern: Pattern) -> list[float]:
         if p.mechanism is not None:
             out[p.mechanism] += pattern.panel_area(i)
     for k, m in enumerate(design.mechanisms):
-        for f in m.bind(pattern.dims).deleted_faces():
-            su, sv = face_size(f, pattern.dims)
-            out[k] -= su * sv
+        for f in _bind(design, m).deleted_faces():
+            out[k] -= _face_area(design, f)
     return out
 
 
 def weakest_mechanism_stability(pattern: Pattern) -> float:
     """The smallest overlap area among the opening mechanisms (mm^2)."""
     over = mechanism_overlaps(pattern)
-    opening = [over[k] for k, m in enumerate(pattern.design.mechanisms) if m.bind(pattern.dims).opening]
+    opening = [over[k] for k, m in enumerate(pattern.design.mechanisms) if _bind(pattern.design, m).opening]
     return float(min(opening))
 
 

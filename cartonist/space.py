@@ -78,8 +78,9 @@ def topology_key(design) -> str:
     tuck-and-tongue with a tongue).
 
     >>> from cartonist import synthesize
-    >>> topology_key(synthesize((120, 80, 50), seed=7)).split(" | ")[0]
-    'net 1'
+    >>> d = synthesize((120, 80, 50), seed=7).design
+    >>> topology_key(d).split(" | ")[0] == f"net {d.net}"
+    True
     """
     d = _design_dict(design)
     creases = sorted("-".join(sorted(c)) for c in d["creases"])

@@ -135,6 +135,20 @@ def test_table_prints_every_design(space_file, capsys):
         assert np.array_equal(vals[: len(names)], sp.raw[i]) and np.array_equal(vals[len(names):], sp.normalized[i])
 
 
+def test_command_defaults_are_the_library_defaults():
+    from cartonist import space, space_refine
+    from cartonist.commands import space as cmd
+
+    assert (cmd.METRIC_THRESHOLD, cmd.GEOMETRY_THRESHOLD, cmd.REFINE_THRESHOLD) == (
+        space.METRIC_THRESHOLD, space.GEOMETRY_THRESHOLD, space_refine.REFINE_THRESHOLD)
+    r = run("space", "--help")
+    assert f"default {space.METRIC_THRESHOLD}" in r.stdout and f"default {space.GEOMETRY_THRESHOLD}" in r.stdout
+    r = subprocess.run([sys.executable, "-c", "import sys; from cartonist.cli import build_parser; build_parser(); "
+                        "print(sorted(m for m in sys.modules if m.startswith('cartonist.space') or m == 'cartonist.metrics'))"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert r.stdout.strip() == "[]", r.stdout  # the parser imports none of them
+
+
 def test_table_into_a_closed_pipe(space_file):
     r = subprocess.run(f"{sys.executable} -m cartonist table {space_file} | head -2", shell=True, capture_output=True,
                        text=True, cwd=ROOT, timeout=120)

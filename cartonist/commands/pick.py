@@ -17,8 +17,8 @@ import json
 
 from ..cli import EXIT_OK, UsageError, formats_arg, out_dir, summary, write_outputs
 from .export import add_render_options
-from .space import (metric_spec_arg, non_negative_arg, pairs_arg, register_metrics, space_file_arg, target_arg,
-                    unit_arg)
+from .space import (REFINE_THRESHOLD, metric_spec_arg, non_negative_arg, pairs_arg, register_metrics,
+                    space_file_arg, target_arg, unit_arg)
 
 #: metrics with their own flag
 FLAGS = ("efficiency", "ease", "stability", "weakest")
@@ -75,8 +75,6 @@ def run(args) -> int:
 
 
 def register(sub) -> None:
-    from ..space_refine import REFINE_THRESHOLD
-
     p = sub.add_parser("pick", help="write the design of a space nearest target properties",
                        description="Find the design of a .ctn space nearest the target properties (normalized to "
                                    "[0, 1], 1 = best) and write its files like generate.")

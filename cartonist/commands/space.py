@@ -222,9 +222,12 @@ def run(args) -> int:
     return EXIT_OK
 
 
-def register(sub) -> None:
-    from ..space import GEOMETRY_THRESHOLD, METRIC_THRESHOLD
+#: the library's defaults (cartonist.space, cartonist.space_refine), repeated so
+#: that building the parser imports nothing heavy; a test keeps them equal
+METRIC_THRESHOLD, GEOMETRY_THRESHOLD, REFINE_THRESHOLD = 0.01, 0.05, 0.01
 
+
+def register(sub) -> None:
     s = sub.add_parser("space", help="sample a design space for a box into a .ctn file",
                        description="Sample designs for a box on every core, evaluate their metrics, keep the "
                                    "accepted ones (paper, section 3.3) and write them to a .ctn file. "
