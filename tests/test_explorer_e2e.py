@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import shutil
 import signal
 import socket
 import subprocess
@@ -491,7 +490,9 @@ def test_browser_input_is_validated(page, server):
     assert set(t) == {"efficiency", "ease", "stability", "panels"}
     assert all(isinstance(v, (int, float)) and 0 <= v <= 1 for v in t.values())
     p.evaluate("() => window.trame.state.set('weights', {efficiency: -5, ease: 1e9})")
-    p.wait_for_timeout(500)
+    p.wait_for_function("() => JSON.stringify(window.trame.state.get('weights')) === "
+                        "JSON.stringify({efficiency: 0, ease: 100, stability: 1, panels: 1})")
+    p.evaluate("() => window.trame.state.set('weights', {efficiency: 1, ease: 1, stability: 1, panels: 1})")
     # a server-owned view cannot be written from the browser
     p.evaluate("() => window.trame.state.set('svg2d', '<b id=injected>not from the server</b>')")
     p.wait_for_function("() => window.trame.state.get('svg2d').startsWith('<svg')")
@@ -527,6 +528,12 @@ def test_browser_input_is_validated(page, server):
 def test_ocp_button_only_when_a_viewer_listens(page, ocp_port):
     p = page.page
     p.wait_for_selector("#btn-ocp", timeout=10000)
+    # this "viewer" hangs up on everyone: sending is a message on the page, not a crash
+    p.click("#btn-ocp")
+    p.wait_for_function("() => (document.querySelector('#alert-error') || {}).innerText?.includes('viewer')",
+                        timeout=60000)
+    p.wait_for_function("() => window.trame.state.get('ocp_busy') === false")
+    page.shot("ocp-refused")
     ocp_port.close()  # the viewer goes away
     p.wait_for_selector("#btn-ocp", state="detached", timeout=15000)
 

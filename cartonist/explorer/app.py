@@ -110,10 +110,6 @@ SCRIPT = """
 """
 
 
-def _bool_env(name: str) -> bool:
-    return os.environ.get(name, "").strip().lower() in ("1", "true", "yes")
-
-
 class ExplorerApp:
     """The explorer over one design space (replaced when the box size changes).
 
@@ -604,7 +600,8 @@ class ExplorerApp:
             asked = {n: parse_number(weights.get(n)) for n in clean}
             clamped = any(v is not None and v != clean[n] for n, v in asked.items())
             if clamped:  # out of range, or all zero: show what is used (a field being typed in is left alone)
-                self.state.weights = {n: (clean[n] if asked[n] is not None else weights.get(n)) for n in clean}
+                self.state.weights = {n: weights[n] if n in weights and asked[n] is None else clean[n]
+                                      for n in clean}
                 if all(v == 0 for v in asked.values() if v is not None):
                     self._message("At least one weight must be above 0")
         else:
@@ -779,10 +776,10 @@ class ExplorerApp:
         self._go(math.ceil(base - 1e-6) - 1.0)
 
     def reset_camera(self, *_) -> None:
-        """Look at the carton from the front right, above, so that it fits flat and
-        closed (a new page, a new space: the whole fold stays in view)."""
+        """Look at the carton from the front right, above, so that it fits as it is
+        now and closed (a new page, a new space: folding on stays in view)."""
         mesh = self._current.mesh
-        self._fit(mesh.points(0.0) + mesh.points(float(mesh.n_steps)), 0.92)
+        self._fit(mesh.points(self.fold_t) + mesh.points(float(mesh.n_steps)), 1.1)
 
     def fit_view(self, *_) -> None:
         """The fit button: close in on the carton as it is now."""
