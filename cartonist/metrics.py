@@ -227,7 +227,8 @@ def _romberg_lengths(pos: np.ndarray, n_steps: int, k: int) -> np.ndarray:
     levels = []
     stride = k
     while stride >= 1:  # coarse to fine
-        seg = np.sqrt((np.diff(pos[::stride], axis=0) ** 2).sum(axis=-1))
+        d = np.diff(pos[::stride], axis=0)
+        seg = np.sqrt(np.einsum("...i,...i->...", d, d))
         levels.append(seg.reshape(n_steps, k // stride, *rest).sum(axis=1))
         stride //= 2
     factor = 4.0
@@ -276,7 +277,8 @@ def _check_weights(weights: Mapping[str, float] | None) -> dict[str, float]:
 
 def _pattern_quadrature(pattern: Pattern, level: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """All panels' quadrature points ``(Q, 2)``, weights ``(Q,)`` and offsets ``(P + 1,)``."""
-    outlines = [pattern.panel_outline(i, ARC_CHORDS) for i in range(len(pattern.panels))]
+    outlines = [pattern.panel_outline(i, ARC_CHORDS) if any(p.bulges) else pattern.panel_points(i)
+                for i, p in enumerate(pattern.panels)]
     counts = np.array([len(o) for o in outlines])
     starts = np.cumsum(counts) - counts
     q, w = _rule(_fan_triangles(np.concatenate(outlines), starts, counts), level)
@@ -288,17 +290,18 @@ def _pattern_quadrature(pattern: Pattern, level: int) -> tuple[np.ndarray, np.nd
     return q, w, off
 
 
-def _moving(seq) -> list[list[int]]:
-    """Per step, the panels that move (turning, or riding on a turning panel)."""
+def _moving(seq) -> np.ndarray:
+    """``(steps, panels)``: which panels move in each step (turning, or riding on a turning panel)."""
     panels = seq.pattern.panels
-    chain = []
-    for i in range(len(panels)):
-        c, q = set(), i
-        while q is not None:
-            c.add(q)
-            q = panels[q].parent
-        chain.append(c)
-    return [[i for i, c in enumerate(chain) if c & set(st.panels)] for st in seq.steps]
+    n = len(panels)
+    below = np.eye(n, dtype=np.int32)  # below[a, i]: a is i or one of its ancestors
+    for i, p in enumerate(panels):  # parents come first
+        if p.parent is not None:
+            below[:, i] |= below[:, p.parent]
+    turning = np.zeros((len(seq.steps), n), dtype=np.int32)
+    for s, st in enumerate(seq.steps):
+        turning[s, list(st.panels)] = 1
+    return (turning @ below) > 0
 
 
 def folding_ease_steps(pattern: Pattern, *, substeps: int = 4, level: int = 0, sequence=None) -> np.ndarray:
@@ -316,9 +319,7 @@ def folding_ease_steps(pattern: Pattern, *, substeps: int = 4, level: int = 0, s
     if n == 0:
         return np.zeros(0)
     qpts, qw, off = _pattern_quadrature(pattern, level)
-    moving = _moving(seq)
-    step_of = np.array([s for s in range(n) for _ in moving[s]], dtype=np.intp)
-    panel_of = np.array([i for s in range(n) for i in moving[s]], dtype=np.intp)
+    step_of, panel_of = np.nonzero(_moving(seq))
     k = substeps
     mot = seq.motions_at(np.arange(n * k + 1) / k, frame="flat")[:, :, :3, :]  # (T, P, 3, 4)
     # one row per (step, moving panel, quadrature point)
@@ -328,8 +329,8 @@ def folding_ease_steps(pattern: Pattern, *, substeps: int = 4, level: int = 0, s
     row_point = off[panel_of][row_pair] + np.arange(len(row_pair)) - first
     times = step_of[row_pair, None] * k + np.arange(k + 1)[None]  # (R, k + 1)
     m = mot[times, panel_of[row_pair, None]]  # (R, k + 1, 3, 4)
-    pos = np.einsum("rtij,rj->rti", m[..., :2], qpts[row_point]) + m[..., 3]
-    lengths = _romberg_lengths(np.moveaxis(pos, 1, 0), 1, k)[0]  # (R,)
+    pos = np.einsum("rtij,rj->tri", m[..., :2], qpts[row_point]) + np.swapaxes(m[..., 3], 0, 1)  # (k + 1, R, 3)
+    lengths = _romberg_lengths(pos, 1, k)[0]  # (R,)
     return -np.bincount(step_of[row_pair], weights=lengths * qw[row_point], minlength=n)
 
 
