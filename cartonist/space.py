@@ -311,7 +311,7 @@ class DesignSpace:
         self._col = {n: j for j, n in enumerate(self.metric_names)}
         self._designs: dict[int, Design] = {}
         self._patterns: dict[int, Any] = {}
-        self._trees: dict[tuple, tuple] = {}
+        self._trees: dict[tuple, tuple] = {}  # query plans: names and weights -> columns, KD-tree
 
     # -- basic facts -------------------------------------------------------
     def __len__(self) -> int:
@@ -399,51 +399,69 @@ class DesignSpace:
 
     # -- queries -------------------------------------------------------------
     def parse_target(self, target: Mapping[str, float], weights: Mapping[str, float] | None = None):
-        """Validate a query: columns, target vector and weights.
+        """Validate a query: the targeted columns, target vector and weights.
 
         Raises:
             ValueError: unknown metric names, values outside [0, 1] or not finite,
                 weights negative, for untargeted metrics, or all zero.
         """
-        if not isinstance(target, Mapping) or not target:
+        plan = self._plan(target, weights)
+        return plan[0], np.array(self._values(target)), plan[3]
+
+    def _plan(self, target, weights) -> tuple:
+        """``(cols, tree, sqrt weights, weights, names)`` for a target's names and
+        the weights (validated once, then cached)."""
+        if (type(target) is not dict and not isinstance(target, Mapping)) or (
+                weights is not None and type(weights) is not dict and not isinstance(weights, Mapping)):
+            raise ValueError("target and weights must be mappings of metric name to number")
+        try:
+            key = (tuple(target), None if weights is None else tuple(weights.items()))
+            plan = self._trees.get(key)
+        except TypeError:  # unhashable weights
+            key, plan = None, None
+        if plan is not None:
+            return plan
+        if not target:
             raise ValueError(f"target must be a non-empty mapping of metric name to a value in [0, 1]; "
                              f"metrics: {', '.join(self.metric_names)}")
-        cols, tv = [], []
-        for name, v in target.items():
+        for name in target:
             if name not in self._col:
                 raise ValueError(f"unknown metric {name!r}; this space has {', '.join(self.metric_names)}")
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) or not math.isfinite(v) \
-                    or not 0.0 <= v <= 1.0:
-                raise ValueError(f"target {name} must be a finite number in [0, 1], got {v!r}")
-            cols.append(self._col[name])
-            tv.append(float(v))
-        wv = [1.0] * len(cols)
+        names = tuple(target)
+        cols = tuple(self._col[n] for n in names)
+        wv = np.ones(len(cols))
         if weights is not None:
-            if not isinstance(weights, Mapping):
-                raise ValueError("weights must be a mapping of metric name to a weight >= 0")
             for name, v in weights.items():
                 if name not in target:
                     raise ValueError(f"weight given for {name!r}, which has no target")
                 if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) \
                         or not math.isfinite(v) or v < 0:
                     raise ValueError(f"weight for {name} must be a finite number >= 0, got {v!r}")
-                wv[list(target).index(name)] = float(v)
-            if not any(w > 0 for w in wv):
+                wv[names.index(name)] = float(v)
+            if not (wv > 0).any():
                 raise ValueError("at least one weight must be positive")
-        return tuple(cols), np.array(tv), np.array(wv)
+        from scipy.spatial import cKDTree
 
-    def _tree(self, cols: tuple, wv: np.ndarray):
-        key = (cols, wv.tobytes())
-        t = self._trees.get(key)
-        if t is None:
-            from scipy.spatial import cKDTree
-
-            sw = np.sqrt(wv)
-            t = (cKDTree(self.normalized[:, list(cols)] * sw), sw)
-            if len(self._trees) >= 32:
+        sw = np.sqrt(wv)
+        plan = (cols, cKDTree(self.normalized[:, list(cols)] * sw), sw, wv, names)
+        if key is not None:
+            if len(self._trees) >= 64:
                 self._trees.pop(next(iter(self._trees)))
-            self._trees[key] = t
-        return t
+            self._trees[key] = plan
+        return plan
+
+    @staticmethod
+    def _values(target) -> list[float]:
+        out = []
+        for name, v in target.items():
+            if type(v) is not float:
+                if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+                    raise ValueError(f"target {name} must be a finite number in [0, 1], got {v!r}")
+                v = float(v)
+            if not 0.0 <= v <= 1.0:  # NaN fails too
+                raise ValueError(f"target {name} must be a finite number in [0, 1], got {v!r}")
+            out.append(v)
+        return out
 
     def query(self, target: Mapping[str, float], weights: Mapping[str, float] | None = None, k: int = 1,
               refine: bool = False, **refine_options) -> list[Match]:
@@ -459,20 +477,21 @@ class DesignSpace:
         Raises:
             ValueError: on a bad target, weights or k.
         """
-        cols, tv, wv = self.parse_target(target, weights)
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= len(self):
-            raise ValueError(f"k must be an integer in [1, {len(self)}], got {k!r}")
-        tree, sw = self._tree(cols, wv)
-        d, idx = tree.query(tv * sw, k=int(k))
+        cols, tree, sw, wv, names = self._plan(target, weights)
+        tv = self._values(target)
+        if type(k) is not int or not 1 <= k <= len(self):
+            if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= len(self):
+                raise ValueError(f"k must be an integer in [1, {len(self)}], got {k!r}")
+        d, idx = tree.query(np.array(tv) * sw, int(k))
+        tgt = dict(zip(names, tv))
         if k == 1:
-            d, idx = (d,), (idx,)
-        tgt = {self.metric_names[c]: float(v) for c, v in zip(cols, tv)}
-        out = [self._match(int(i), float(dd), tgt) for dd, i in zip(d, idx)]
+            out = [self._match(int(idx), float(d), tgt)]
+        else:
+            out = [self._match(int(i), float(dd), tgt) for dd, i in zip(d, idx)]
         if refine:
             from .space_refine import refine as _refine
 
-            better = _refine(self, tgt, dict(zip((self.metric_names[c] for c in cols), wv.tolist())), out[0].distance,
-                             **refine_options)
+            better = _refine(self, tgt, dict(zip(names, wv.tolist())), out[0].distance, **refine_options)
             if better is not None:
                 out = [better] + out[: k - 1]
         return out

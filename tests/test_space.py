@@ -129,10 +129,17 @@ def test_a_target_nobody_reaches_still_gets_the_closest():
     ({"m0": 0.5}, None, 0, "k must"),
     ({"m0": 0.5}, None, 99, "k must"),
     ({"m0": 0.5}, None, 1.5, "k must"),
+    ({"m0": 0.5}, None, True, "k must"),
+    (["m0"], None, 1, "mappings"),
+    ({"m0": 0.5}, [("m0", 1.0)], 1, "mappings"),
+    ({"m0": 0.5}, {"m0": [1.0]}, 1, ">= 0"),
 ])
 def test_bad_queries_raise_value_error(target, weights, k, match):
     sp = fake_space(np.random.default_rng(0).random((10, 2)))
+    sp.query({"m0": 0.5})  # a cached plan must not skip the checks
     with pytest.raises(ValueError, match=match):
+        sp.query(target, weights, k=k)
+    with pytest.raises(ValueError, match=match):  # twice: the second time from the cache
         sp.query(target, weights, k=k)
 
 
