@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from functools import cached_property
 from typing import ClassVar, Mapping
 
 import numpy as np
@@ -219,6 +220,27 @@ class Mechanism(ABC):
         from ..geometry.b3d import outline_face
 
         return {f"{s.role}@{s.host[0]}/{s.host[1]}": outline_face(s.outline) for s in self.panels(p)}
+
+
+class SeamTab(Mechanism):
+    """A flap on ``site.face``'s edge towards ``site.edge``, lying on ``site.edge``.
+
+    The common ground of the gluing tabs: the seam they sit on, how far the
+    partner face reaches from it, and the single seam they close.
+    """
+
+    opening = False
+
+    @cached_property
+    def seam_length(self) -> float:
+        return self.site.edge_length(self.site.face, self.site.edge)
+
+    @cached_property
+    def partner_depth(self) -> float:
+        return self.site.edge_depth(self.site.edge, self.site.face)
+
+    def seams(self) -> tuple[frozenset[str], ...]:
+        return (frozenset((self.site.face, self.site.edge)),)
 
 
 def mirror_x(outline: Outline, length: float) -> Outline:

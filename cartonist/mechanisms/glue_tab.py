@@ -16,33 +16,23 @@ folding (15 degrees is the common trade value).
 from __future__ import annotations
 
 import math
-from functools import cached_property
 from typing import Mapping
 
 from ..outline import Outline
-from .base import MIN_FEATURE, Mechanism, PanelSpec, Param
+from .base import MIN_FEATURE, PanelSpec, Param, SeamTab
 
 MIN_TAPER_DEG = 10.0
 MAX_TAPER_DEG = 50.0
 
 
-class GlueTab(Mechanism):
+class GlueTab(SeamTab):
     """Gluing tab hung on ``site.face``'s edge towards ``site.edge``, glued to ``site.edge``."""
 
     type = "glue_tab"
-    opening = False
     PARAMS = (
         Param("depth", "x0", "reach of the tab onto the partner face (mm)"),
         Param("length", "x1", "length of the tab's free edge (mm)"),
     )
-
-    @cached_property
-    def seam_length(self) -> float:
-        return self.site.edge_length(self.site.face, self.site.edge)
-
-    @cached_property
-    def partner_depth(self) -> float:
-        return self.site.edge_depth(self.site.edge, self.site.face)
 
     def ranges(self) -> dict[str, tuple[float, float]]:
         ell, d = self.seam_length, self.partner_depth
@@ -64,6 +54,3 @@ class GlueTab(Mechanism):
         d = p["depth"]
         outline = Outline(((0.0, 0.0), (ell, 0.0), (ell - inset, d), (inset, d)))
         return (PanelSpec("glue_tab", (self.site.face, self.site.edge), self.site.edge, outline, (0.0, ell)),)
-
-    def seams(self) -> tuple[frozenset[str], ...]:
-        return (frozenset((self.site.face, self.site.edge)),)

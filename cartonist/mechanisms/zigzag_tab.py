@@ -21,30 +21,20 @@ taper       x1      inset of the free edge at each end, as a    [0.05, 0.45]
 
 from __future__ import annotations
 
-from functools import cached_property
 from typing import Mapping
 
 from ..outline import Outline
-from .base import MIN_FEATURE, Mechanism, PanelSpec, Param
+from .base import MIN_FEATURE, PanelSpec, Param, SeamTab
 
 
-class ZigzagTab(Mechanism):
+class ZigzagTab(SeamTab):
     """One tooth of a zig-zag tab on ``site.face``'s edge towards ``site.edge``."""
 
     type = "zigzag_tab"
-    opening = False
     PARAMS = (
         Param("depth", "x0", "reach of the tooth onto the partner face (mm)"),
         Param("taper", "x1", "end inset of the free edge, fraction of the crease"),
     )
-
-    @cached_property
-    def seam_length(self) -> float:
-        return self.site.edge_length(self.site.face, self.site.edge)
-
-    @cached_property
-    def partner_depth(self) -> float:
-        return self.site.edge_depth(self.site.edge, self.site.face)
 
     def ranges(self) -> dict[str, tuple[float, float]]:
         d = self.partner_depth
@@ -61,6 +51,3 @@ class ZigzagTab(Mechanism):
         d = p["depth"]
         outline = Outline(((0.0, 0.0), (ell, 0.0), (ell - t, d), (t, d)))
         return (PanelSpec("zigzag_tab", (self.site.face, self.site.edge), self.site.edge, outline, (0.0, ell)),)
-
-    def seams(self) -> tuple[frozenset[str], ...]:
-        return (frozenset((self.site.face, self.site.edge)),)
