@@ -32,7 +32,7 @@ from typing import Any, Mapping
 
 from .box import FACES, OPPOSITE, Dims, DimensionError
 from .mechanisms import REGISTRY, Mechanism, Site, mechanism_class
-from .nets import classify
+from .nets import DisjointSet, classify
 
 FORMAT = "cartonist-design"
 VERSION = 1
@@ -282,24 +282,13 @@ def _spans(creases, faces, solid) -> bool:
     creases = list(creases)
     if len(creases) != len(faces) - 1:
         return False
-    parent = {f: f for f in faces}
-
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
+    sets = DisjointSet(faces)
     for c in creases:
         if len(c) != 2:
             return False
         a, b = c
-        if a not in parent or b not in parent or a == b or b not in solid.neighbours(a):
+        if a not in sets or b not in sets or a == b or b not in solid.neighbours(a) or not sets.union(a, b):
             return False
-        ra, rb = find(a), find(b)
-        if ra == rb:
-            return False
-        parent[ra] = rb
     return True
 
 

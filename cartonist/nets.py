@@ -52,26 +52,42 @@ def proper_rotations() -> tuple[dict[str, str], ...]:
     return tuple(out)
 
 
-def is_spanning_tree(edges) -> bool:
-    """True when ``edges`` (face pairs) form a spanning tree of the six faces."""
-    edges = list(edges)
-    if len(edges) != 5:
-        return False
-    parent = {f: f for f in FACES}
+class DisjointSet:
+    """Union-find over hashable items (path halving)."""
 
-    def find(x):
+    def __init__(self, items) -> None:
+        self.parent = {x: x for x in items}
+
+    def __contains__(self, x) -> bool:
+        return x in self.parent
+
+    def find(self, x):
+        parent = self.parent
         while parent[x] != x:
             parent[x] = parent[parent[x]]
             x = parent[x]
         return x
 
+    def union(self, a, b) -> bool:
+        """Join the sets of a and b; False when they were already one."""
+        ra, rb = self.find(a), self.find(b)
+        if ra == rb:
+            return False
+        self.parent[ra] = rb
+        return True
+
+
+def is_spanning_tree(edges) -> bool:
+    """True when ``edges`` (face pairs) form a spanning tree of the six faces."""
+    edges = list(edges)
+    if len(edges) != 5:
+        return False
+    sets = DisjointSet(FACES)
     for a, b in edges:
         if b not in FACES or a not in FACES or NORMALS[a] == tuple(-x for x in NORMALS[b]) or a == b:
             return False
-        ra, rb = find(a), find(b)
-        if ra == rb:
+        if not sets.union(a, b):
             return False
-        parent[ra] = rb
     return True
 
 

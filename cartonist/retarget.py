@@ -43,7 +43,7 @@ import numpy as np
 from .box import FACES, NORMALS, OPPOSITE, Dims, face_corners, neighbours
 from .design import Design, DesignError, MechanismSpec
 from .mechanisms import REGISTRY, Mechanism, Site
-from .nets import proper_rotations
+from .nets import DisjointSet, proper_rotations
 from .solid import Solid
 
 WALLS = ("front", "rear", "left", "right")
@@ -357,16 +357,9 @@ def _map_creases(design: Design, solid: Solid, gone: set[str], anchor: str | Non
     # a 123-lock replaces stay leaves
     present = [f for f in solid.names if f not in gone]
     leaves = {m.face for m in design.mechanisms if m.type in ("lock_123", "tuck_and_tongue")}
-    parent = {f: f for f in present}
-
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
+    sets = DisjointSet(present)
     for a, b in creases:
-        parent[find(a)] = find(b)
+        sets.union(a, b)
     candidates = []
     for a, b in solid.adjacent_pairs:
         if a in gone or b in gone or a in leaves or b in leaves:
@@ -376,10 +369,9 @@ def _map_creases(design: Design, solid: Solid, gone: set[str], anchor: str | Non
         anchored = anchor is not None and anchor in (a, b)
         candidates.append((0 if same else 1 if strip and anchored else 2 if strip else 3, rank[a], rank[b], a, b))
     for *_, a, b in sorted(candidates):
-        if find(a) != find(b):
-            parent[find(a)] = find(b)
+        if sets.union(a, b):
             creases.append((a, b))
-    roots = {find(f) for f in present}
+    roots = {sets.find(f) for f in present}
     if len(roots) > 1:
         raise RetargetError("the faces of that target cannot be joined into one net")
     return [tuple(sorted(c, key=rank.__getitem__)) for c in creases]
