@@ -31,7 +31,11 @@ and normalized properties. A target no design reaches still gets the
 closest. ``refine=True`` goes beyond the paper: see
 :mod:`cartonist.space_refine`.
 
-The file format is described in :mod:`cartonist.space_file`.
+Workers are forked where the platform can (Linux), so they inherit the
+metric registry and warm caches (one sample runs in the parent first); where
+they are spawned instead, custom metrics must be importable by module path
+(see :func:`cartonist.metrics.register_metric`). The file format is
+described in :mod:`cartonist.space_file`.
 """
 
 from __future__ import annotations
