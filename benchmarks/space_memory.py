@@ -1,9 +1,10 @@
 """Memory of a loaded design space (default: the 10,000-design space of space_build.py).
 
 In a fresh process for each round: import everything a query needs, then
-measure the resident set size (``/proc/self/statm``) and Python allocations
-(``tracemalloc``) before and after ``DesignSpace.load`` and one query (which
-builds the KD-tree). Reports medians over the rounds, and the load time.
+measure the resident set size (``/proc/self/statm``) before and after
+``DesignSpace.load`` and one query (which builds the KD-tree), and the load
+time; then, with ``tracemalloc``, the Python objects a second load keeps.
+Reports medians over the rounds.
 
     python benchmarks/space_memory.py [SPACE.ctn] [--rounds 5]
 """
@@ -20,7 +21,7 @@ import tempfile
 from pathlib import Path
 
 CHILD = r"""
-import json, os, sys, time, tracemalloc
+import gc, json, os, sys, time, tracemalloc
 import numpy, scipy.spatial
 import cartonist.space
 from cartonist.space import DesignSpace
@@ -29,14 +30,18 @@ def rss():
     with open("/proc/self/statm") as f:
         return int(f.read().split()[1]) * page
 r0 = rss()
-tracemalloc.start()
 t = time.perf_counter()
 sp = DesignSpace.load(sys.argv[1])
 load = time.perf_counter() - t
 sp.query({n: 0.5 for n in sp.metric_names})
+grown = rss() - r0
+del sp
+gc.collect()
+tracemalloc.start()  # a second load, traced: the Python objects it keeps
+sp = DesignSpace.load(sys.argv[1])
+sp.query({n: 0.5 for n in sp.metric_names})
 cur, peak = tracemalloc.get_traced_memory()
-tracemalloc.stop()
-print(json.dumps({"rss": rss() - r0, "py": cur, "peak": peak, "load": load, "n": len(sp)}))
+print(json.dumps({"rss": grown, "py": cur, "peak": peak, "load": load, "n": len(sp)}))
 """
 
 
