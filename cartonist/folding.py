@@ -295,7 +295,15 @@ def folding_sequence(pattern: Pattern) -> FoldSequence:
     whose default plan collides). A retargeted design, whose faces may be split
     into pieces, gets the first of :data:`STRATEGIES` that folds without
     collisions, or the default plan when none does (the audit then reports it).
+    The plan is computed once per pattern.
     """
+    cache = pattern._derived
+    if "folding" not in cache:
+        cache["folding"] = _choose_plan(pattern)
+    return cache["folding"]
+
+
+def _choose_plan(pattern: Pattern) -> FoldSequence:
     source = getattr(pattern.design, "source", None)
     if source is None:
         return _plan(pattern)

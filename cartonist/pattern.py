@@ -119,6 +119,11 @@ class Pattern:
         return {}
 
     @cached_property
+    def _derived(self) -> dict:
+        """Values computed from the (immutable) pattern once, e.g. its folding plan."""
+        return {}
+
+    @cached_property
     def bounds(self) -> tuple[float, float, float, float]:
         """Flat bounding box (xmin, ymin, xmax, ymax), arcs included."""
         pts = np.vstack([self.panel_outline(i, 16) for i in range(len(self.panels))])

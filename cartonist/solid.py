@@ -12,11 +12,35 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cached_property, lru_cache, wraps
 
 import numpy as np
 
 from .box import FACES, Dims, face_corners
+
+
+def _readonly(value):
+    if isinstance(value, np.ndarray):
+        value.flags.writeable = False
+    elif isinstance(value, tuple):
+        for v in value:
+            _readonly(v)
+    return value
+
+
+def _memo(method):
+    """Cache a method's results on the (immutable) solid, per argument tuple."""
+    name = method.__name__
+
+    @wraps(method)
+    def cached(self, *args):
+        store = self._memo_store
+        key = (name, args)
+        if key not in store:
+            store[key] = _readonly(method(self, *args))
+        return store[key]
+
+    return cached
 
 
 @dataclass(frozen=True, eq=False)
@@ -34,6 +58,10 @@ class Solid:
         return _box(dims.as_tuple())
 
     # -- basic queries ---------------------------------------------------
+    @cached_property
+    def _memo_store(self) -> dict:
+        return {}
+
     @cached_property
     def _index(self) -> dict[str, int]:
         return {n: i for i, n in enumerate(self.names)}
@@ -65,10 +93,12 @@ class Solid:
         pts = np.vstack(self.corners)
         return pts.min(axis=0), pts.max(axis=0)
 
+    @_memo
     def normal(self, name: str) -> np.ndarray:
         """Outward unit normal (Newell's method)."""
         return _newell(self.face(name))
 
+    @_memo
     def frame(self, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Origin (corner 0), u (along edge 0), v and outward normal of a face."""
         c = self.face(name)
@@ -77,6 +107,7 @@ class Solid:
         u = u / np.linalg.norm(u)
         return c[0], u, np.cross(n, u), n
 
+    @_memo
     def polygon_2d(self, name: str) -> np.ndarray:
         """The face's corners in its own (u, v) frame."""
         o, u, v, _ = self.frame(name)
@@ -88,6 +119,7 @@ class Solid:
         """Total surface area of the faces."""
         return float(sum(_area_3d(c) for c in self.corners))
 
+    @_memo
     def face_area(self, name: str) -> float:
         return _area_3d(self.face(name))
 
@@ -111,6 +143,7 @@ class Solid:
                             out[(a, b)] = i
         return out
 
+    @_memo
     def neighbours(self, name: str) -> tuple[str, ...]:
         """Faces sharing an edge with ``name``, in the face's edge order."""
         pairs = sorted(((i, b) for (a, b), i in self._edges.items() if a == name))
@@ -130,16 +163,19 @@ class Solid:
         except KeyError:
             raise ValueError(f"{face} and {neighbour} do not share an edge") from None
 
+    @_memo
     def edge(self, face: str, neighbour: str) -> tuple[np.ndarray, np.ndarray]:
         """The shared edge's 3D end points, in ``face``'s counter-clockwise order."""
         c = self.face(face)
         i = self.edge_index(face, neighbour)
         return c[i], c[(i + 1) % len(c)]
 
+    @_memo
     def edge_length(self, face: str, neighbour: str) -> float:
         a, b = self.edge(face, neighbour)
         return float(np.linalg.norm(b - a))
 
+    @_memo
     def edge_depth(self, face: str, neighbour: str) -> float:
         """How far ``face`` reaches from its edge with ``neighbour`` (in its plane)."""
         a, b = self.edge(face, neighbour)
@@ -147,6 +183,7 @@ class Solid:
         inward = np.cross(self.normal(face), d)
         return float(((self.face(face) - a) @ inward).max())
 
+    @_memo
     def edge_end_faces(self, face: str, neighbour: str) -> tuple[str | None, str | None]:
         """Third faces at the edge's two ends, in the hinge frame's x order.
 
@@ -168,6 +205,7 @@ class Solid:
             out.append(hit)
         return out[0], out[1]
 
+    @_memo
     def dihedral(self, face: str, neighbour: str) -> float:
         """Interior angle between two neighbouring faces, in degrees (90 in a box)."""
         n1, n2 = self.normal(face), self.normal(neighbour)
@@ -183,6 +221,7 @@ class Solid:
             ang = 360.0 - ang
         return ang
 
+    @_memo
     def fold_angle(self, face: str, neighbour: str) -> float:
         """How far a panel turns at this edge when folded: 180 - interior angle."""
         return 180.0 - self.dihedral(face, neighbour)

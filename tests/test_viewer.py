@@ -156,13 +156,22 @@ def test_a_listening_viewer_receives_the_model_and_the_animation(pattern, monkey
         port = server.socket.getsockname()[1]
         thread = threading.Thread(target=server.serve_forever, daemon=True)
         thread.start()
-        try:
+        result: dict = {}
+
+        def call():  # a viewer that stops answering must fail the test, not hang it
             with warnings.catch_warnings():
                 warnings.simplefilter("error", ViewerWarning)
-                anim = cartonist.animate_fold(pattern, speed=1.5, port=port)
+                result["anim"] = cartonist.animate_fold(pattern, speed=1.5, port=port)
+
+        try:
+            worker = threading.Thread(target=call, daemon=True)
+            worker.start()
+            worker.join(120)
+            assert not worker.is_alive(), "animate_fold did not return within 120 s"
         finally:
             server.shutdown()
             thread.join(5)
+    anim = result.get("anim")
     assert anim is not None
     sent = [body for kind, body in got if kind == b"D"]
     model = next(b for b in sent if b.get("type") == "data")
