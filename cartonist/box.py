@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
@@ -138,73 +137,3 @@ def face_corners(face: str, dims: Dims) -> np.ndarray:
     origin, u, v, _ = face_frame(face, dims)
     su, sv = face_size(face, dims)
     return np.array([origin, origin + su * u, origin + su * u + sv * v, origin + sv * v])
-
-
-@lru_cache(maxsize=None)
-def _unit_edge_index(face: str, neighbour: str) -> int:
-    """Index i of the edge corners[i] -> corners[i+1] of ``face`` shared with ``neighbour``."""
-    if neighbour not in neighbours(face):
-        raise ValueError(f"{face} and {neighbour} are not adjacent faces")
-    unit = Dims(1.0, 2.0, 3.0)  # distinct sizes so the test is unambiguous
-    corners = face_corners(face, unit)
-    n = np.array(NORMALS[neighbour], float)
-    # The shared edge lies on the neighbour's plane: its corners have the extreme
-    # coordinate along the neighbour's normal.
-    proj = corners @ n
-    top = proj.max()
-    for i in range(4):
-        if abs(proj[i] - top) < 1e-9 and abs(proj[(i + 1) % 4] - top) < 1e-9:
-            return i
-    raise AssertionError("no shared edge found")  # pragma: no cover
-
-
-def edge_index(face: str, neighbour: str) -> int:
-    """Which edge of ``face`` (0..3, from corner i to i+1) borders ``neighbour``."""
-    return _unit_edge_index(face, neighbour)
-
-
-def edge_neighbour(face: str, index: int) -> str:
-    """The face across edge ``index`` of ``face``."""
-    for n in neighbours(face):
-        if edge_index(face, n) == index:
-            return n
-    raise ValueError(f"{face} has no edge {index}")  # pragma: no cover
-
-
-def edge_length(face: str, neighbour: str, dims: Dims) -> float:
-    su, sv = face_size(face, dims)
-    return su if edge_index(face, neighbour) % 2 == 0 else sv
-
-
-def edge_depth(face: str, neighbour: str, dims: Dims) -> float:
-    """Extent of ``face`` perpendicular to its edge with ``neighbour``."""
-    su, sv = face_size(face, dims)
-    return sv if edge_index(face, neighbour) % 2 == 0 else su
-
-
-def edge_end_faces(face: str, neighbour: str) -> tuple[str, str]:
-    """Faces at the two ends of the edge, in the hinge frame's order.
-
-    A panel hung on this edge uses a frame whose x axis runs from the edge's
-    *end* corner (in ``face``'s counter-clockwise order) to its start. The first
-    face returned is the third face at x = 0, the second the one at x = length.
-    """
-    unit = Dims(1.0, 2.0, 3.0)
-    corners = face_corners(face, unit)
-    i = edge_index(face, neighbour)
-    start, end = corners[i], corners[(i + 1) % 4]
-    out = []
-    for point in (end, start):
-        for f in FACES:
-            if f in (face, neighbour):
-                continue
-            if _on_face(point, f, unit):
-                out.append(f)
-                break
-    return out[0], out[1]
-
-
-def _on_face(point: np.ndarray, face: str, dims: Dims) -> bool:
-    origin, _, _, n = face_frame(face, dims)
-    corners = face_corners(face, dims)
-    return abs((point - corners[0]) @ n) < 1e-9

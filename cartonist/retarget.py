@@ -620,14 +620,9 @@ def _retarget_onto(design: Design, target: Target, solid: Solid, gone: set[str],
         raise RetargetError("mechanisms do not fit their new faces or overlap in the flat: " + ", ".join(names))
     report = audit(pattern)
     if not report.ok:
-        _last_failure.clear()
-        _last_failure.append(pattern)
         raise RetargetError("the retargeted pattern fails its audit: "
                             + "; ".join(f"{c.name} ({c.detail})" for c in report.failed))
     return current
-
-
-_last_failure: list = []  # the last pattern that failed its audit, for diagnosis
 
 
 def _overlapping(pattern) -> list[int]:

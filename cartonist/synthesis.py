@@ -27,7 +27,7 @@ import numpy as np
 
 from .box import FACES, OPPOSITE, Dims, neighbours
 from .design import Design, MechanismSpec
-from .mechanisms import ConstraintError
+from .mechanisms import ConstraintError, Site, mechanism_class
 from .nets import cube_symmetries, nets, proper_rotations
 from .pattern import Pattern, _build
 
@@ -97,14 +97,13 @@ def add_opening_mechanisms(draft: Draft, rng: np.random.Generator) -> Draft:
 
 
 # -- step 3 ----------------------------------------------------------------
+_TOPOLOGY_DIMS = Dims(1.0, 2.0, 3.0)  # seams depend on the faces only, not on sizes
+
+
 def _covered(creases, mech) -> set[frozenset]:
+    """The seams a (type, face, edge) mechanism closes, as its class declares them."""
     kind, face, edge = mech
-    if kind == "glue_tab":
-        return {frozenset((face, edge))}
-    if kind == "tuck_and_tongue":
-        hinge = OPPOSITE[edge]
-        return {frozenset((face, w)) for w in neighbours(face) if w != hinge}
-    return {frozenset((face, w)) for w in neighbours(face)}
+    return set(mechanism_class(kind)(Site(face, edge, _TOPOLOGY_DIMS)).seams())
 
 
 def seal_with_gluing_tabs(draft: Draft, rng: np.random.Generator) -> Draft:

@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from cartonist.box import Dims, edge_depth, edge_length
+from cartonist.box import Dims
 from cartonist.mechanisms import REGISTRY, ConstraintError, GlueTab, Lock123, Site, TuckAndTongue
 from cartonist.outline import outline_area
+from cartonist.solid import Solid
 
 DIMS = Dims(120, 80, 50)
 
@@ -115,8 +116,7 @@ def test_dust_flaps_are_tapered_with_a_shoulder_on_the_tuck_side():
         assert tip.max() - tip.min() < base.max() - base.min()  # tapered
         assert math.isclose(base.max() - base.min(), p["dust_length"])
         # the shoulder: a vertical edge rising from the base on the tuck side
-        from cartonist.box import edge_end_faces
-        at0, _ = edge_end_faces(s.host[0], "top")
+        at0, _ = Solid.box(DIMS).edge_end_faces(s.host[0], "top")
         x_tuck = base.min() if at0 == "front" else base.max()
         shoulder = pts[np.isclose(pts[:, 0], x_tuck)]
         assert len(shoulder) == 2 and shoulder[:, 1].max() > 0
@@ -124,8 +124,9 @@ def test_dust_flaps_are_tapered_with_a_shoulder_on_the_tuck_side():
 
 def test_glue_tab_taper_and_paper_ranges():
     m = GlueTab(Site("left", "front", DIMS))
-    assert m.seam_length == edge_length("left", "front", DIMS) == 50
-    assert m.partner_depth == edge_depth("front", "left", DIMS) == 120
+    box = Solid.box(DIMS)
+    assert m.seam_length == box.edge_length("left", "front") == 50
+    assert m.partner_depth == box.edge_depth("front", "left") == 120
     lo, hi = m.ranges()["depth"]
     assert 0 < lo <= hi <= m.partner_depth
     p = {"depth": 15.0, "length": 50 - 2 * 15 * math.tan(math.radians(15))}
