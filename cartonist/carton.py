@@ -657,19 +657,6 @@ def _mech_name(m) -> str:
 
 def _check_path(path: str | os.PathLike) -> Path:
     """``path`` as a Path that can be written, or ValueError."""
-    if not isinstance(path, (str, os.PathLike)):
-        raise ValueError(f"path must be a str or path-like, got {type(path).__name__}")
-    text = os.fspath(path)
-    if isinstance(text, bytes) or not text.strip():
-        raise ValueError(f"bad file name {text!r}")
-    p = Path(text)
-    if p.is_dir() or text.endswith(("/", os.sep)):
-        raise ValueError(f"{p} is a folder, not a file")
-    parent = p.parent
-    if not parent.is_dir():
-        raise ValueError(f"folder {parent} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ValueError(f"cannot write in folder {parent}")
-    if p.exists() and not p.is_file():
-        raise ValueError(f"{p} exists and is not a regular file")
-    return p
+    from .atomic import check_output_file
+
+    return check_output_file(path)

@@ -54,21 +54,14 @@ def render_options(args) -> dict:
 
 def output_path(text: str, flag: str) -> Path:
     """Check that ``text`` names a file that can be created in an existing folder."""
+    from ..atomic import check_output_file
+
     if not text or not text.strip():
         raise UsageError(f"{flag}: empty file name")
-    p = Path(text)
-    if p.is_dir() or text.endswith(("/", os.sep)):
-        raise UsageError(f"{flag}: {p} is a folder, not a file")
-    parent = p.parent
-    if not parent.exists():
-        raise UsageError(f"{flag}: folder {parent} does not exist")
-    if not parent.is_dir():
-        raise UsageError(f"{flag}: {parent} is not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise UsageError(f"{flag}: cannot write in folder {parent}")
-    if p.exists() and not p.is_file():
-        raise UsageError(f"{flag}: {p} exists and is not a regular file")
-    return p
+    try:
+        return check_output_file(text)
+    except ValueError as e:
+        raise UsageError(f"{flag}: {e}") from None
 
 
 def run(args) -> int:
