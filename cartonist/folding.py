@@ -32,7 +32,6 @@ not counted.
 from __future__ import annotations
 
 import itertools
-import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -371,7 +370,6 @@ def _plan(pattern: Pattern, late_dust_flaps: bool = False, early_pieces: bool = 
         if ids:
             steps.append(FoldStep(label, kind, tuple(Rotation(i, start, end) for i in ids)))
 
-    v = pat.vertices
     root = pat.root
 
     def rides_in(i: int, host: int) -> bool:

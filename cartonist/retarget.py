@@ -40,7 +40,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .box import FACES, NORMALS, OPPOSITE, Dims, face_corners, neighbours
+from .box import FACES, NORMALS, Dims, face_corners, neighbours
 from .design import Design, DesignError, MechanismSpec
 from .mechanisms import REGISTRY, Mechanism, Site
 from .nets import DisjointSet, proper_rotations

@@ -14,7 +14,6 @@ one line on stderr, exit code 2, and no file written or changed.
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 
 from ..cli import EXIT_OK, UsageError

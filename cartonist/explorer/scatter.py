@@ -93,7 +93,6 @@ class Scatter:
     def _raster(self, k: int) -> bytes:
         i, j = self.pairs[k]
         w = int(SIZE * RASTER)
-        img = np.zeros((w, w, 4), float)
         vx, vy = to_view(self.x[:, i], self.x[:, j])
         px, py = vx * RASTER, vy * RASTER
         c = self.colour_column(k)

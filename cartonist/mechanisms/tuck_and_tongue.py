@@ -217,7 +217,7 @@ class TuckAndTongue(Mechanism):
         return tuple(frozenset((self.lid, w)) for w in (self.tuck_wall, *self.side_walls))
 
     def panels(self, p: Mapping[str, float]) -> tuple[PanelSpec, ...]:
-        d0, d1 = self.d0, self.d1
+        d0 = self.d0
         tol = 1e-9 * self.site.dims.largest
         out = []
         # tuck: on the lid's edge towards the tuck wall, local x in [0, d0]
