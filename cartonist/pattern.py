@@ -279,6 +279,23 @@ def hinge_rotation(a: np.ndarray, b: np.ndarray, angle_deg: float) -> np.ndarray
     return m
 
 
+def rotation_taking(n, target) -> np.ndarray:
+    """The 3x3 rotation turning unit vector ``n`` onto unit vector ``target``
+    (about their common normal; half a turn about x when they are opposite)."""
+    n = np.asarray(n, float) / np.linalg.norm(n)
+    target = np.asarray(target, float)
+    c = float(n @ target)
+    if c > 1 - 1e-12:
+        return np.eye(3)
+    if c < -1 + 1e-12:
+        return np.diag([1.0, -1.0, -1.0])
+    k = np.cross(n, target)
+    s = np.linalg.norm(k)
+    k /= s
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + s * kx + (1 - c) * (kx @ kx)
+
+
 def _frozen(a: np.ndarray) -> np.ndarray:
     a = np.ascontiguousarray(a)
     a.flags.writeable = False

@@ -24,7 +24,7 @@ from .atomic import write_bytes
 from .folding import FoldSequence, folding_sequence
 from .geometry.hinges import fold_time
 from .geometry.palette import EDGE_COLOR, role_color
-from .pattern import Pattern
+from .pattern import Pattern, rotation_taking
 
 __all__ = ["frame_times", "render_frames", "strip", "write_fold_frames"]
 
@@ -58,19 +58,8 @@ def caption(seq: FoldSequence, t: float) -> str:
 def _to_ground(pattern: Pattern) -> np.ndarray:
     """Rigid 4x4 turning the box so that the root panel's face lies on the ground (z = 0)."""
     m = np.array(pattern.motions[pattern.root])
-    n = m[:3, 2]  # the root's printed side faces out of the box: down once grounded
-    want = np.array([0.0, 0.0, -1.0])
-    c = float(n @ want)
-    if c > 1 - 1e-12:
-        r = np.eye(3)
-    elif c < -1 + 1e-12:
-        r = np.diag([1.0, -1.0, -1.0])
-    else:
-        k = np.cross(n, want)
-        s = np.linalg.norm(k)
-        k /= s
-        kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-        r = np.eye(3) + s * kx + (1 - c) * (kx @ kx)
+    # the root's printed side faces out of the box: down once grounded
+    r = rotation_taking(m[:3, 2], (0.0, 0.0, -1.0))
     out = np.eye(4)
     out[:3, :3] = r
     out[:3, 3] = -(r @ m[:3, 3]) * np.array([0, 0, 1.0])  # root face plane -> z = 0

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..exchange.lines import cut_paths, crease_paths, label_positions
 from ..folding import FoldSequence, folding_sequence
-from ..pattern import Pattern
+from ..pattern import Pattern, rotation_taking
 
 #: screen colours, shared by the 2D and 3D views
 TRUNK_FILL = "#ffffff"
@@ -92,7 +92,7 @@ def pattern_svg(pattern: Pattern, *, labels: bool = True, ident: str = "") -> st
         f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {_f(w)} {_f(h)}" width="100%" height="100%" '
         f'preserveAspectRatio="xMidYMid meet" role="img" data-design="{escape(ident)}" class="cx-pattern">',
         f"<title>Dieline, {escape(str(pattern.dims))} mm, net {pattern.design.net}</title>",
-        f'<g stroke="none">',
+        '<g stroke="none">',
     ]
     for i, p in enumerate(pattern.panels):
         pts = [tuple(v[k]) for k in p.vertices]
@@ -205,24 +205,14 @@ def _table_frame(pattern: Pattern) -> np.ndarray:
     """Rigid motion of the box frame that puts the root panel on z = 0, printed side down."""
     root = pattern.root
     m = np.asarray(pattern.motions[root], float)
-    n = m[:3, 2] / np.linalg.norm(m[:3, 2])  # the root's printed side, outward when closed
     down = np.array([0.0, 0.0, -1.0])
-    c = float(n @ down)
-    if c > 1 - 1e-9:
-        r = np.eye(3)
-    elif c < -1 + 1e-9:
-        r = np.diag([1.0, -1.0, -1.0])  # half a turn about x
-    else:
-        k = np.cross(n, down)
-        s = np.linalg.norm(k)
-        k /= s
-        kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-        r = np.eye(3) + s * kx + (1 - c) * (kx @ kx)
+    r = rotation_taking(m[:3, 2], down)  # the root's printed side, outward when closed
+    c = float(m[:3, 2] @ down / np.linalg.norm(m[:3, 2]))
     out = np.eye(4)
     out[:3, :3] = r
     corner = r @ (m[:3, :2] @ pattern.vertices[pattern.panels[root].vertices[0]] + m[:3, 3])
     lo = np.array([0.0, 0.0, corner[2]])
-    if c <= 1 - 1e-9:  # keep the closed carton in the positive octant, x and y
+    if c <= 1 - 1e-12:  # keep the closed carton in the positive octant, x and y
         box = np.array([[x, y, z] for x in (0, pattern.dims.length) for y in (0, pattern.dims.width)
                         for z in (0, pattern.dims.height)]) @ r.T
         lo[:2] = box.min(axis=0)[:2]
