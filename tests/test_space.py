@@ -418,8 +418,13 @@ def test_other_files_raise_clear_errors(built, tmp_path):
 
 
 # -- resuming after a real interruption --------------------------------------------------
+# The child slows each evaluation down (the forked workers inherit the patch), so the
+# signal always lands mid-build however fast the machine is.
 BUILD = textwrap.dedent("""
-    import sys
+    import sys, time
+    import cartonist.space as S
+    real = S.evaluate_seed
+    S.evaluate_seed = lambda *a: (time.sleep(0.05), real(*a))[1]
     from cartonist.space import DesignSpace
     DesignSpace.build((120, 80, 50), n=int(sys.argv[2]), seed=100, workers=2, path=sys.argv[1],
                       progress=False, chunk=2)
@@ -447,6 +452,7 @@ def test_resume_after_a_real_interruption(built, tmp_path, sig, monkeypatch):
     deadline = time.monotonic() + 120
     while _count(partial) < 12 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
+    assert proc.poll() is None and not path.exists(), "the build ended before it could be interrupted"
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode != 0, err
