@@ -33,6 +33,12 @@ def tab_count(pattern) -> float:
     return float(sum(1 for p in pattern.panels if p.role == "glue_tab"))
 
 
+def slow_tab_count(pattern) -> float:
+    """tab_count, slowed down so that an interruption always lands mid-build."""
+    time.sleep(0.05)
+    return tab_count(pattern)
+
+
 @pytest.fixture(scope="module")
 def space_file(tmp_path_factory):
     path = tmp_path_factory.mktemp("cli") / "space.ctn"
@@ -205,7 +211,7 @@ def test_space_ctrl_c_keeps_samples_and_continues(space_file, tmp_path):
     path = tmp_path / "i.ctn"
     partial = tmp_path / "i.ctn.partial"
     args = ["space", "120x80x50", "-n", "80", "-o", str(path), "--seed", "500", "--chunk", "2", "--workers", "2",
-            "--metric", "tabs=tests.test_space_cli:tab_count:min"]
+            "--metric", "tabs=tests.test_space_cli:slow_tab_count:min"]
     proc = subprocess.Popen([sys.executable, "-m", "cartonist", *args, "--no-progress"], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
@@ -222,6 +228,7 @@ def test_space_ctrl_c_keeps_samples_and_continues(space_file, tmp_path):
     deadline = time.monotonic() + 120
     while count() < 10 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
+    assert proc.poll() is None and not path.exists(), "the build ended before it could be interrupted"
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130
