@@ -237,3 +237,34 @@ def test_every_role_has_its_own_colour():
     roles = {q.role for s in range(12) for q in synthesize((120, 80, 50), seed=s).panels}
     assert roles <= set(ROLE_COLORS), roles - set(ROLE_COLORS)
     assert len(set(ROLE_COLORS.values())) == len(ROLE_COLORS)
+
+
+def test_every_command_writing_step_takes_fold_at_and_thickness(tmp_path, lock7):
+    """export, retarget (and pick and fit, through the same options) shape folded.step alike."""
+    design = tmp_path / "design.json"
+    design.write_text(lock7.design.to_json())
+    T, th = 2.5, 0.4
+    assert main(["export", str(design), "--step", str(tmp_path / "e.step"), "--fold-at", str(T),
+                 "--thickness", str(th)]) == 0
+    assert (tmp_path / "e.step").read_bytes() == render("step", lock7, fold_at=T, thickness=th)
+    out = tmp_path / "r"
+    assert main(["retarget", str(design), "--top", "100x60", "-o", str(out), "--formats", "step,svg",
+                 "--thickness", str(th), "--layers", "inventor"]) == 0
+    root, leaves = _read(out / "folded.step")
+    assert leaves and all(isinstance(x, Solid) for x in leaves.values())
+    assert b"IV_OUTER_PROFILE" in (out / "pattern.svg").read_bytes()
+
+
+@pytest.mark.parametrize("args", [
+    ["generate", "120x80x50", "--seed", "7", "--formats", "dxf", "--fold-at", "1"],
+    ["export", "{d}", "--dxf", "{t}/x.dxf", "--thickness", "0.5"],
+])
+def test_fold_at_or_thickness_without_a_step_file_is_a_usage_error(tmp_path, capsys, lock7, args):
+    design = tmp_path / "design.json"
+    design.write_text(lock7.design.to_json())
+    out = tmp_path / "o"
+    argv = [a.format(d=design, t=tmp_path) for a in args] + (["-o", str(out)] if args[0] == "generate" else [])
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "STEP" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["design.json"]

@@ -47,8 +47,50 @@ def add_render_options(parser) -> None:
                         help="PDF page: fit (one page, the default), a4 or letter (tiled)")
 
 
-def render_options(args) -> dict:
-    return {"layers": args.layers, "paper": args.paper}
+def _non_negative(text: str, what: str) -> float:
+    import math
+
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{what} must be a number, got {text!r}") from None
+    if not math.isfinite(v) or v < 0:
+        raise argparse.ArgumentTypeError(f"{what} must be a finite number >= 0, got {text!r}")
+    return v
+
+
+def fold_at_arg(text: str) -> float:
+    """argparse type for ``--fold-at`` (its upper bound is checked against the design)."""
+    return _non_negative(text, "fold time")
+
+
+def thickness_arg(text: str) -> float:
+    """argparse type for ``--thickness`` (its upper bound is checked against the design)."""
+    return _non_negative(text, "thickness")
+
+
+def add_step_options(parser) -> None:
+    """``--fold-at`` and ``--thickness`` for the STEP file, shared by every command that writes one."""
+    parser.add_argument("--fold-at", type=fold_at_arg, default=None, metavar="T",
+                        help="folded.step at fold time T, from 0 (flat) to the number of steps (default: closed)")
+    parser.add_argument("--thickness", type=thickness_arg, default=0.0, metavar="MM",
+                        help="STEP panels as solids of this board thickness, inside each panel (default 0: faces)")
+
+
+def render_options(args, pattern=None, formats=()) -> dict:
+    """The renderer options of ``args``; with ``pattern``, the STEP ones too,
+    checked against it (a fold time past its last step, a board too thick)
+    before anything is written. ``--fold-at`` or ``--thickness`` without
+    ``step`` among ``formats`` is a usage error: they would change nothing."""
+    opts = {"layers": getattr(args, "layers", None), "paper": getattr(args, "paper", None)}
+    fold_at, thickness = getattr(args, "fold_at", None), getattr(args, "thickness", 0.0)
+    if (fold_at is not None or thickness) and "step" not in formats:
+        raise UsageError("--fold-at and --thickness shape the STEP file, which is not among the outputs")
+    if pattern is not None:
+        from ..exchange.step import step_options
+
+        opts.update(step_options(pattern, fold_at, thickness))
+    return opts
 
 
 def output_path(text: str, flag: str) -> Path:
@@ -87,7 +129,7 @@ def run(args) -> int:
         raise UsageError("nothing to export: give at least one of " + ", ".join(f"--{f} FILE" for f in FORMATS))
 
     pattern = build_pattern(load_design(args.design))
-    opts = render_options(args)
+    opts = render_options(args, pattern, targets)
     payload = {path: render(fmt, pattern, **options_for(fmt, opts)) for fmt, path in targets.items()}
     try:
         write_many(payload)
@@ -108,4 +150,5 @@ def register(sub) -> None:
         e.add_argument(f"--{fmt}", metavar="FILE", dest=f"file_{fmt}", default=None,
                        help=f"write the {fmt.upper()} file to FILE")
     add_render_options(e)
+    add_step_options(e)
     e.set_defaults(func=run)

@@ -23,7 +23,7 @@ import json
 import math
 
 from ..cli import EXIT_OK, UsageError, formats_arg, out_dir, prepare_dir, seed_arg, summary
-from .export import add_render_options
+from .export import add_render_options, add_step_options
 from .space import (metric_spec_arg, non_negative_arg, pairs_arg, register_metrics, samples_arg, space_file_arg,
                     target_arg, unit_arg)
 
@@ -57,7 +57,6 @@ def product_arg(text: str) -> str:
 
 def run(args) -> int:
     from ..exchange import FORMATS, default_filename, options_for, render, write_many
-    from ..exchange.step import step_options
     from ..fit import fit_product
     from .export import render_options
 
@@ -89,13 +88,12 @@ def run(args) -> int:
                       target=target or None, weights=args.weights, space=args.space,
                       samples=args.samples or 200, workers=None)
     pattern = fit.pattern
-    opts = render_options(args)
-    opts.update(step_options(pattern, None, 0.0))
+    opts = render_options(args, pattern, formats)
     payload = {out / "design.json": pattern.design.to_json().encode("utf-8")}
     for fmt in formats:
         name = default_filename(fmt)
         if fmt == "step" and args.with_product:
-            payload[out / name] = fit.step_bytes()
+            payload[out / name] = fit.step_bytes(opts["fold_at"], thickness=opts["thickness"])
         else:
             payload[out / name] = render(fmt, pattern, **options_for(fmt, opts))
     info = {**fit.to_dict(), "product": str(args.product), "with_product": bool(args.with_product)}
@@ -129,6 +127,7 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", default="out", help="output folder (default out/)")
     p.add_argument("--formats", type=formats_arg, default=None, help="comma-separated formats (default: all)")
     add_render_options(p)
+    add_step_options(p)
     g = p.add_argument_group("picking by properties (instead of one synthesized design)")
     g.add_argument("--efficiency", type=unit_arg, default=None, metavar="X", help="material efficiency target")
     g.add_argument("--ease", type=unit_arg, default=None, metavar="X", help="folding ease target")

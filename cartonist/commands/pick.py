@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 
 from ..cli import EXIT_OK, UsageError, formats_arg, out_dir, summary, write_outputs
-from .export import add_render_options
+from .export import add_render_options, add_step_options
 from .space import (REFINE_THRESHOLD, metric_spec_arg, non_negative_arg, pairs_arg, register_metrics,
                     space_file_arg, target_arg, unit_arg)
 
@@ -26,7 +26,6 @@ FLAGS = ("efficiency", "ease", "stability", "weakest")
 
 def run(args) -> int:
     from ..exchange import FORMATS, options_for
-    from ..exchange.step import step_options
     from ..space import DesignSpace
     from .export import render_options
 
@@ -56,8 +55,7 @@ def run(args) -> int:
     match = space.query(target, args.weights, k=1, refine=args.refine, threshold=args.refine_threshold)[0]
     pattern = match.pattern
     formats = args.formats or FORMATS
-    opts = render_options(args)
-    opts.update(step_options(pattern, None, 0.0))
+    opts = render_options(args, pattern, formats)
     written = write_outputs(pattern, out, formats, **{f: options_for(f, opts) for f in formats})
     if args.json:
         print(json.dumps(match.to_dict(), indent=2))
@@ -97,5 +95,6 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", default="out", help="output folder (default out/)")
     p.add_argument("--formats", type=formats_arg, default=None, help="comma-separated formats (default: all)")
     add_render_options(p)
+    add_step_options(p)
     p.add_argument("--json", action="store_true", help="print target, distance, properties and design as JSON")
     p.set_defaults(func=run)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..cli import EXIT_OK, UsageError, formats_arg, out_dir, summary, write_outputs
+from .export import add_render_options, add_step_options
 
 FACES = ("bottom", "top", "front", "rear", "left", "right")
 WALLS = ("front", "rear", "left", "right")
@@ -71,9 +72,10 @@ def _faces(text: str) -> tuple[str, ...]:
 
 def run(args) -> int:
     from ..design import load_design
-    from ..exchange import FORMATS
+    from ..exchange import FORMATS, options_for
     from ..pattern import build_pattern
     from ..retarget import Target, retarget
+    from .export import render_options
 
     out = out_dir(args.output)
     target = Target(top=args.top, slant=args.slant or 0.0, step=args.step, round_corner=args.round_corner,
@@ -87,7 +89,9 @@ def run(args) -> int:
         raise UsageError("; ".join(bad))
     result = retarget(design, target)
     pattern = build_pattern(result)
-    written = write_outputs(pattern, out, args.formats or FORMATS)
+    formats = args.formats or FORMATS
+    opts = render_options(args, pattern, formats)
+    written = write_outputs(pattern, out, formats, **{f: options_for(f, opts) for f in formats})
     print(summary(pattern))
     shape = ", ".join(f"{k} {v}" for k, v in target.to_dict().items())
     print(f"  retargeted to {shape}; {len(pattern.panels)} panels; audit passes")
@@ -109,4 +113,6 @@ def register(sub) -> None:
                    help="leave these faces open (e.g. top) to make a tray")
     r.add_argument("-o", "--output", default="out", help="output folder (default out/)")
     r.add_argument("--formats", type=formats_arg, default=None, help="comma-separated formats (default: all)")
+    add_render_options(r)
+    add_step_options(r)
     r.set_defaults(func=run)
