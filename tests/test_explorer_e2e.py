@@ -180,6 +180,19 @@ class Page:
                                     timeout=timeout)
         return self.design()
 
+    def settle(self, quiet: float = 0.4, timeout: float = 15.0) -> str:
+        """Wait until the shown design has stayed the same for ``quiet`` seconds."""
+        end = time.monotonic() + timeout
+        last, since = self.design(), time.monotonic()
+        while time.monotonic() < end:
+            time.sleep(0.05)
+            now = self.design()
+            if now != last:
+                last, since = now, time.monotonic()
+            elif time.monotonic() - since >= quiet:
+                return now
+        raise AssertionError(f"the design kept changing for {timeout} s")
+
     def slider_key(self, name: str, key: str) -> None:
         thumb = self.page.locator(f"#slider-{name} [role=slider]")
         thumb.focus()
@@ -294,7 +307,7 @@ def test_custom_metric_is_a_slider(page):
     assert "Panels" in p.inner_text("#metric-sliders")
     page.slider_key("panels", "Home")  # panel count: fewer is better, so 0 = the most panels
     p.wait_for_function("() => window.trame.state.get('targets').panels === 0")
-    p.wait_for_timeout(600)
+    page.settle()
     many, before = page.actual("panels"), page.design()
     page.slider_key("panels", "End")
     page.wait_design_change(before)
@@ -305,7 +318,7 @@ def test_slider_moves_the_design_toward_the_target(page):
     p = page.page
     page.slider_key("efficiency", "Home")
     p.wait_for_function("() => window.trame.state.get('targets').efficiency === 0")
-    time.sleep(0.6)  # the nearest design for W = 0 is shown
+    page.settle()  # the nearest design for W = 0 is shown
     low_design, low_w = page.design(), page.actual("efficiency")
     assert page.target("efficiency") == 0.0
     page.slider_key("efficiency", "End")
@@ -455,13 +468,12 @@ def test_click_in_the_scatter_moves_the_target_and_selects_designs(page):
     t = page.state("targets")
     assert abs(t["ease"] - 0.95) < 0.02
     # clicking the current design's ring selects exactly that design: the target jumps onto it
-    p.wait_for_timeout(500)
+    page.settle()
     ring = p.locator("#plot-0 .cx-current circle").first.bounding_box()
     cur = page.design()
     p.mouse.click(ring["x"] + ring["width"] / 2, ring["y"] + ring["height"] / 2)
     p.wait_for_function("() => document.querySelector('#design-title').innerText.startsWith('Design #')")
-    p.wait_for_timeout(500)
-    assert page.design() == cur
+    assert page.settle() == cur
     for name in ("efficiency", "ease"):
         assert abs(page.target(name) - page.actual(name)) <= 0.001
     assert before is not None
