@@ -254,6 +254,7 @@ def _watch_parent(pid: int) -> None:  # pragma: no cover - runs in workers
 
 
 def _init_worker(dims, names, specs, weights, parent) -> None:  # pragma: no cover - runs in workers
+    signal.set_wakeup_fd(-1)  # a forked event loop's wakeup fd is the parent's: never write signals into it
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the parent's handler is inherited through fork
     try:  # one BLAS thread per worker: the matrices are small and the workers fill the cores

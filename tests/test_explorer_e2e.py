@@ -569,3 +569,21 @@ def test_box_size_change_rebuilds_the_space(page):
     p.click("#btn-rebuild")
     p.wait_for_selector("#alert-error")
     assert "length must be a positive number" in p.inner_text("#alert-error")
+
+def test_cancel_stops_the_rebuild_and_keeps_the_server_and_its_space(page, server):
+    p = page.page
+    info = p.inner_text("#space-info")
+    for key, value in (("box_l", "110"), ("box_w", "70"), ("box_h", "45"), ("samples", "3000")):
+        p.fill(f"#input-{key}", value)
+    p.click("#btn-rebuild")
+    p.wait_for_selector("#alert-build", timeout=10000)
+    p.wait_for_function("() => window.trame.state.get('build_progress') > 0", timeout=60000)
+    p.click("#btn-cancel")
+    p.wait_for_function("() => window.trame.state.get('message') === 'Rebuild cancelled'", timeout=10000)
+    time.sleep(2)  # Cancel's signal to the build must not reach the server
+    assert server.proc.poll() is None, "the server stopped:\n" + "\n".join(server.lines[-20:])
+    assert p.locator("#alert-build").count() == 0 and p.inner_text("#space-info") == info
+    before = page.design()
+    p.click("#btn-random")
+    assert page.wait_design_change(before) != before  # the old space still answers
+

@@ -26,6 +26,10 @@ from pathlib import Path
 def _child(conn, dims, n, seed, metrics, ease_weights, workers, path) -> None:  # pragma: no cover - child process
     import signal
 
+    # The server's event loop set a wakeup fd that a fork shares: a signal caught
+    # here would be written into the server's own loop and read there as its own
+    # (Cancel's SIGTERM would stop the whole explorer).
+    signal.set_wakeup_fd(-1)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # restored by DesignSpace.build while it samples
     try:
