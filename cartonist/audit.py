@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .outline import is_simple
-from .pattern import Pattern, apply
+from .pattern import Pattern, apply, as_pattern
 
 
 @dataclass(frozen=True)
@@ -208,4 +208,5 @@ def audit(pattern: Pattern) -> AuditReport:
     >>> audit(synthesize((120, 80, 50), seed=1)).ok
     True
     """
+    pattern = as_pattern(pattern)
     return AuditReport(tuple(check_design(pattern) + check_flat(pattern) + check_closed(pattern) + check_folding(pattern)))

@@ -10,6 +10,7 @@ Cartonist names faces and edges through this module.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,7 +74,7 @@ class Dims:
     def __post_init__(self) -> None:
         for name in ("length", "width", "height"):
             raw = getattr(self, name)
-            if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+            if isinstance(raw, bool) or not isinstance(raw, numbers.Real):  # numpy numbers too
                 raise DimensionError(f"{name} must be a number, got {raw!r}")
             value = float(raw)
             if not math.isfinite(value) or value <= 0:

@@ -96,6 +96,15 @@ class CartonMechanism:
     params: Mapping[str, float]
     ranges: Mapping[str, tuple[float, float]]
 
+    def __reduce__(self):  # the read-only mappings do not pickle; plain dicts rebuild them
+        return (_mechanism, (self.index, self.name, self.type, self.face, self.edge, self.opening,
+                             dict(self.params), dict(self.ranges)))
+
+
+def _mechanism(index, name, type_, face, edge, opening, params, ranges) -> CartonMechanism:
+    return CartonMechanism(index, name, type_, face, edge, opening, MappingProxyType(params),
+                           MappingProxyType(ranges))
+
 
 @dataclass(frozen=True, eq=False)
 class Flat:
@@ -308,6 +317,11 @@ class Carton:
     def __copy__(self) -> "Carton":
         return self  # immutable
 
+    def __reduce__(self):
+        """Pickled as its design.json text (for process pools): the geometry is rebuilt
+        from it and validated on the way in."""
+        return (Carton.from_json, (self.to_json(),))
+
     def __deepcopy__(self, memo: dict) -> "Carton":
         return self
 
@@ -323,7 +337,10 @@ class Carton:
         opening = [f"{m.type} on {m.face}" for m in d.mechanisms if mechanism_class(m.type).opening]
         tabs = len(kinds) - len(opening)
         seed = f", seed={d.seed}" if d.seed is not None else ""
-        return f"<Carton {d.dims} mm{seed}: net {d.net}, {', '.join(opening)}, {tabs} tab{'s' if tabs != 1 else ''}>"
+        shape = _retargeted_to(d)
+        shape = f" retargeted to {shape}" if shape else ""
+        return (f"<Carton {d.dims} mm{shape}{seed}: net {d.net}, {', '.join(opening)}, "
+                f"{tabs} tab{'s' if tabs != 1 else ''}>")
 
     # -- facts -------------------------------------------------------------------
     @property
@@ -431,6 +448,11 @@ class Carton:
                 carton that fails the audit.
         """
         m = self.mechanism(mechanism)
+        shape = _retargeted_to(self.design)
+        if shape:
+            raise ValueError(f"this carton is retargeted ({shape}); its parameters are its source design's, "
+                             "projected onto the new shape: change them on Carton.from_design(carton.design.source) "
+                             "and retarget that again")
         changes: dict[str, Any] = {}
         if params is not None:
             if not isinstance(params, Mapping):
@@ -469,9 +491,19 @@ class Carton:
         return Carton.from_pattern(pattern)
 
     def with_seed(self, seed: int) -> "Carton":
-        """A new carton for the same box, synthesized with another seed."""
+        """A new carton for the same box, synthesized with another seed; a
+        retargeted carton's new design is retargeted to the same shape.
+
+        Raises:
+            ValueError: a bad seed, or a new design that cannot take the shape.
+        """
         length, width, height = self.dims.as_tuple()
-        return Carton(length, width, height, seed=seed)
+        new = Carton(length, width, height, seed=seed)
+        if not _retargeted_to(self.design):
+            return new
+        from .retarget import retarget
+
+        return Carton.from_design(retarget(new.design, self.design.target))
 
     # -- geometry ------------------------------------------------------------------
     @property
@@ -621,7 +653,7 @@ class Carton:
         Raises:
             ValueError: an unknown suffix, a bad option, or a path that cannot be written.
         """
-        suffix = Path(os.fspath(path)).suffix.lower()
+        suffix = _check_path(path).suffix.lower()
         fmt = EXPORT_SUFFIXES.get(suffix)
         if fmt is None:
             raise ValueError(f"cannot tell the format of {os.fspath(path)!r} from its suffix; "
@@ -660,3 +692,11 @@ def _check_path(path: str | os.PathLike) -> Path:
     from .atomic import check_output_file
 
     return check_output_file(path)
+
+
+def _retargeted_to(design: Design) -> str:
+    """``"top [100.0, 60.0], ..."`` for a retargeted design, ``""`` for a cuboid one."""
+    target = getattr(design, "target", None)
+    if target is None or getattr(design, "source", None) is None:
+        return ""
+    return ", ".join(f"{k} {v}" for k, v in target.to_dict().items())

@@ -133,6 +133,18 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("cartonist: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `cartonist pick ... --json | head`: the reader left; files are written
+        quiet_stdout()
+        return EXIT_OK
+
+
+def quiet_stdout() -> None:
+    """Point stdout at /dev/null so that the interpreter's final flush into a
+    closed pipe raises nothing."""
+    import os
+
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -234,8 +234,8 @@ class Design:
         except DimensionError as e:
             raise DesignError(f"dims: {e}") from None
         seed = data.get("seed")
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
-            raise DesignError("seed must be an integer or null")
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63):
+            raise DesignError("seed must be a non-negative integer below 2^63, or null")
         creases = data.get("creases")
         if (not isinstance(creases, list) or len(creases) != 5
                 or any(not isinstance(c, list) or len(c) != 2 or any(f not in FACES for f in c) for c in creases)):
@@ -298,8 +298,11 @@ def load_design(path) -> Design:
     Raises:
         DesignError: when the file cannot be read or is not a valid design.
     """
+    import os
     from pathlib import Path
 
+    if not isinstance(path, (str, os.PathLike)):
+        raise DesignError(f"a design file path must be a str or path-like, got {type(path).__name__}")
     p = Path(path)
     try:
         if p.stat().st_size > MAX_FILE_BYTES:

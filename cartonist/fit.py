@@ -48,6 +48,7 @@ from typing import TYPE_CHECKING, Any, Iterator, Mapping
 import numpy as np
 
 from .box import Dims
+from .frozen import frozen
 from .pattern import Pattern
 
 if TYPE_CHECKING:  # pragma: no cover - build123d is imported lazily
@@ -415,8 +416,7 @@ def bounding_box(shape: "Shape", oriented: bool = False) -> ProductBox:
     ext = (float(bb.size.X), float(bb.size.Y), float(bb.size.Z))
     c_local = np.array([bb.center().X, bb.center().Y, bb.center().Z], float)
     center = r @ c_local
-    r = r.copy()
-    r.flags.writeable = False
+    r = frozen(r)
     return ProductBox(ext, (float(center[0]), float(center[1]), float(center[2])), r, bool(oriented))
 
 
@@ -521,9 +521,7 @@ def placement_matrix(box: ProductBox, dims: Dims) -> np.ndarray:
     """Product coordinates -> carton frame, the box centred in ``[0, L] x [0, W] x [0, H]``."""
     r = np.asarray(box.axes, float)
     half = np.array(dims.as_tuple()) / 2
-    m = _rigid(r.T, half - r.T @ np.array(box.center))
-    m.flags.writeable = False
-    return m
+    return frozen(_rigid(r.T, half - r.T @ np.array(box.center)))
 
 
 def fit_product(product: Any, clearance: float = 2.0, *, oriented: bool = False, seed: int = 0,

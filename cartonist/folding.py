@@ -32,12 +32,14 @@ not counted.
 from __future__ import annotations
 
 import itertools
+import math
+import numbers
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
-from .pattern import Pattern
+from .pattern import Pattern, as_pattern
 
 
 @dataclass(frozen=True)
@@ -113,9 +115,37 @@ class FoldSequence:
             cur = e
         return np.array(starts).reshape(-1, n), np.array(ends).reshape(-1, n)
 
+    def fold_time(self, t=None) -> float:
+        """A fold time in ``[0, n_steps]`` from ``None``/``"closed"``, ``"flat"`` or a number.
+
+        Raises:
+            ValueError: not a finite number in range, or an unknown name.
+        """
+        n = self.n_steps
+        if t is None:
+            return float(n)
+        if isinstance(t, str):
+            key = t.strip().lower()
+            if key in ("closed", "folded", "end"):
+                return float(n)
+            if key in ("flat", "start"):
+                return 0.0
+            raise ValueError(f"fold time must be a number in [0, {n}], 'flat' or 'closed', got {t!r}")
+        if isinstance(t, bool) or not isinstance(t, numbers.Real):
+            raise ValueError(f"fold time must be a number in [0, {n}], got {t!r}")
+        v = float(t)
+        if not math.isfinite(v) or v < 0 or v > n:
+            raise ValueError(f"fold time must lie in [0, {n}] (the design folds in {n} steps), got {t!r}")
+        return v
+
     def angles_at(self, t) -> np.ndarray:
         """Crease angle of every panel (degrees) at times ``t`` (scalar or array)."""
-        ts = np.atleast_1d(np.asarray(t, float))
+        try:
+            ts = np.atleast_1d(np.asarray(t, float))
+        except (TypeError, ValueError):
+            raise ValueError(f"fold times must be numbers in [0, {self.n_steps}], got {t!r}") from None
+        if ts.ndim != 1 or ts.size == 0:
+            raise ValueError(f"fold times must be a number or a non-empty 1-D sequence, got shape {ts.shape}")
         if np.any(~np.isfinite(ts)) or ts.min() < 0 or ts.max() > self.n_steps:
             raise ValueError(f"t must lie in [0, {self.n_steps}]")
         starts, ends = self._tables
@@ -171,12 +201,15 @@ class FoldSequence:
     def _sample_cache(self) -> dict:
         return {}
 
-    def state_at(self, t: float, frame: str = "box") -> np.ndarray:
-        """Motions (P, 4, 4) of every panel at time ``t``."""
-        return self.motions_at(np.array([float(t)]), frame)[0]
+    def state_at(self, t: float | str, frame: str = "box") -> np.ndarray:
+        """Motions (P, 4, 4) of every panel at time ``t`` (a number in
+        ``[0, n_steps]``, ``"flat"`` or ``"closed"``)."""
+        return self.motions_at(np.array([self.fold_time(t)]), frame)[0]
 
     def moving(self, step: int) -> set[int]:
         """Panels whose pose changes during ``step`` (rotating or riding)."""
+        if isinstance(step, bool) or not isinstance(step, numbers.Integral) or not 0 <= step < self.n_steps:
+            raise ValueError(f"step must be an index in [0, {self.n_steps}), got {step!r}")
         turning = set(self.steps[step].panels)
         out = set()
         for i, p in enumerate(self.pattern.panels):
@@ -296,6 +329,7 @@ def folding_sequence(pattern: Pattern) -> FoldSequence:
     collisions, or the default plan when none does (the audit then reports it).
     The plan is computed once per pattern.
     """
+    pattern = as_pattern(pattern)
     cache = pattern._derived
     if "folding" not in cache:
         cache["folding"] = _choose_plan(pattern)

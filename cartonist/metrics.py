@@ -60,7 +60,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from .box import face_size
-from .pattern import Pattern
+from .pattern import Pattern, as_pattern
 
 #: step kinds of the folding sequence, the keys of the folding-ease weights
 FOLD_KINDS: tuple[str, ...] = ("trunk", "glue_tab", "tuck_and_tongue", "lock_123")
@@ -379,7 +379,12 @@ class Metric:
     path: str | None = None
 
     def __call__(self, pattern: Pattern, weights: Mapping[str, float] | None = None) -> float:
-        v = self.fn(pattern, weights=weights) if self.uses_weights else self.fn(pattern)
+        try:
+            v = self.fn(pattern, weights=weights) if self.uses_weights else self.fn(pattern)
+        except ValueError:
+            raise
+        except Exception as e:  # a user's metric that breaks: say which one
+            raise ValueError(f"metric {self.name} failed: {type(e).__name__}: {e}") from e
         try:
             f = float(v)
         except (TypeError, ValueError):
@@ -470,6 +475,9 @@ def metric_names() -> tuple[str, ...]:
 def evaluate(pattern: Pattern, names: Sequence[str] = DEFAULT_METRICS,
              weights: Mapping[str, float] | None = None) -> dict[str, float]:
     """Every metric in ``names`` for ``pattern`` (folding-ease weights to those that take them)."""
+    pattern = as_pattern(pattern)
+    if isinstance(names, str):
+        names = (names,)
     ms = [get_metric(n) for n in names]
     w = _check_weights(weights)
     return {m.name: m(pattern, w) for m in ms}

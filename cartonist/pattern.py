@@ -19,7 +19,8 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
 from .box import Dims, face_corners
-from .design import Design
+from .design import Design, DesignError
+from .frozen import frozen
 from .outline import outline_area, sample_outline
 
 _ROT = [np.array(m, dtype=float) for m in ([[1, 0], [0, 1]], [[0, -1], [1, 0]], [[-1, 0], [0, -1]], [[0, 1], [-1, 0]])]
@@ -111,7 +112,7 @@ class Pattern:
         key = (i, per_arc)
         cache = self._outline_cache
         if key not in cache:
-            cache[key] = _frozen(sample_outline(self.panel_points(i), np.array(self.panels[i].bulges), per_arc))
+            cache[key] = frozen(sample_outline(self.panel_points(i), np.array(self.panels[i].bulges), per_arc))
         return cache[key]
 
     @cached_property
@@ -296,10 +297,21 @@ def rotation_taking(n, target) -> np.ndarray:
     return np.eye(3) + s * kx + (1 - c) * (kx @ kx)
 
 
-def _frozen(a: np.ndarray) -> np.ndarray:
-    a = np.ascontiguousarray(a)
-    a.flags.writeable = False
-    return a
+def as_pattern(obj) -> Pattern:
+    """``obj`` as a :class:`Pattern`: a pattern itself, a ``Carton``'s pattern, or
+    a :class:`~cartonist.design.Design` built by :func:`build_pattern`.
+
+    Raises:
+        ValueError: anything else.
+    """
+    if isinstance(obj, Pattern):
+        return obj
+    inner = getattr(obj, "pattern", None)  # a Carton
+    if isinstance(inner, Pattern):
+        return inner
+    if isinstance(obj, Design):
+        return build_pattern(obj)
+    raise ValueError(f"expected a cartonist Pattern, Carton or Design, got {type(obj).__name__}")
 
 
 def build_pattern(design: Design) -> Pattern:
@@ -308,6 +320,8 @@ def build_pattern(design: Design) -> Pattern:
     Raises:
         DesignError: if the design is invalid (see :meth:`Design.validate`).
     """
+    if not isinstance(design, Design):
+        raise DesignError(f"expected a cartonist Design, got {type(design).__name__}")
     design.validate()
     return _build(design)
 
@@ -489,7 +503,7 @@ def _build(design: Design) -> Pattern:
         mot = motions[par] @ hinge_rotation(xy[crease[0]], xy[crease[1]], angle)
         panels.append(Panel(name, spec.role, spec.lands_on, mi, ids, spec.outline.bulges, par, crease, angle, spec.side))
         motions.append(mot)
-    return Pattern(design, _frozen(xy), tuple(panels), tuple(_frozen(mm) for mm in motions), residual)
+    return Pattern(design, frozen(xy), tuple(panels), tuple(frozen(mm) for mm in motions), residual)
 
 
 def _frame_motion(solid, face: str, corner0_flat: np.ndarray) -> np.ndarray:

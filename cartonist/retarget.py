@@ -34,6 +34,7 @@ loading it repeats the retargeting, so it regenerates the same geometry.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, Mapping
@@ -71,17 +72,20 @@ class Target:
         L, W, H = dims.as_tuple()
 
         def num(v) -> bool:
-            return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
+
+        def seq(v, n: int) -> bool:
+            return isinstance(v, (tuple, list)) and len(v) == n
 
         if self.top is not None:
-            if len(self.top) != 2 or not all(num(v) and v > 0 for v in self.top):
+            if not seq(self.top, 2) or not all(num(v) and v > 0 for v in self.top):
                 out.append("top must be two positive sizes l x w")
             elif self.top[0] > L or self.top[1] > W:
                 out.append(f"top {self.top[0]:g}x{self.top[1]:g} must fit on the {L:g}x{W:g} bottom")
         if not num(self.slant) or H + self.slant <= 0 or abs(self.slant) > 4 * max(L, W, H):
             out.append("slant must be a finite rise (mm) that keeps the front wall positive")
         if self.step is not None:
-            if len(self.step) != 3 or self.step[0] not in WALLS or not all(num(v) and v > 0 for v in self.step[1:]):
+            if not seq(self.step, 3) or self.step[0] not in WALLS or not all(num(v) and v > 0 for v in self.step[1:]):
                 out.append("step must be (wall, depth, height) with a wall in front/rear/left/right")
             else:
                 wall, d, h = self.step
@@ -90,7 +94,7 @@ class Target:
                     out.append(f"step {d:g}x{h:g} must be smaller than the box ({depth:g} deep, {H:g} high)")
         if self.round_corner is not None:
             rc = self.round_corner
-            if (len(rc) != 4 or rc[0] not in WALLS or rc[1] not in WALLS or rc[1] not in neighbours(rc[0])
+            if (not seq(rc, 4) or rc[0] not in WALLS or rc[1] not in WALLS or rc[1] not in neighbours(rc[0])
                     or not num(rc[2]) or rc[2] <= 0 or isinstance(rc[3], bool) or not isinstance(rc[3], int)
                     or not 2 <= rc[3] <= 24):
                 out.append("round_corner must be (wall, neighbouring wall, radius > 0, 2..24 strips)")
@@ -101,11 +105,12 @@ class Target:
                     out.append(f"corner radius {r:g} must be smaller than both walls")
         if self.crease_corner is not None:
             cc = self.crease_corner
-            if len(cc) != 2 or cc[0] not in WALLS or cc[1] not in WALLS or cc[1] not in neighbours(cc[0]):
+            if not seq(cc, 2) or cc[0] not in WALLS or cc[1] not in WALLS or cc[1] not in neighbours(cc[0]):
                 out.append("crease_corner must be two neighbouring walls")
             elif self.top is not None or self.slant or self.step is not None or self.round_corner is not None:
                 out.append("a crease corner needs square, straight walls: combine it with open faces only")
-        if len(set(self.open)) != len(self.open) or any(f not in FACES for f in self.open):
+        if (not isinstance(self.open, (tuple, list)) or not all(isinstance(f, str) for f in self.open)
+                or len(set(self.open)) != len(self.open) or any(f not in FACES for f in self.open)):
             out.append(f"open faces must be distinct names among {list(FACES)}")
         elif "bottom" in self.open:
             out.append("the bottom cannot be left open: the carton stands on it")
@@ -527,6 +532,11 @@ def retarget(design: Design, target) -> RetargetedDesign:
     """
     if isinstance(design, RetargetedDesign):
         raise RetargetError("retarget the cuboid source design, not an already retargeted one")
+    if not isinstance(design, Design):
+        inner = getattr(design, "design", None)  # a Pattern or a Carton
+        if not isinstance(inner, Design):
+            raise RetargetError(f"expected a cartonist Design (or a Pattern or Carton), got {type(design).__name__}")
+        return retarget(inner, target)
     given = None
     if isinstance(target, Solid):
         given = target

@@ -17,15 +17,7 @@ from functools import cached_property, lru_cache, wraps
 import numpy as np
 
 from .box import FACES, Dims, face_corners
-
-
-def _readonly(value):
-    if isinstance(value, np.ndarray):
-        value.flags.writeable = False
-    elif isinstance(value, tuple):
-        for v in value:
-            _readonly(v)
-    return value
+from .frozen import frozen_tree
 
 
 def _memo(method):
@@ -37,7 +29,7 @@ def _memo(method):
         store = self._memo_store
         key = (name, args)
         if key not in store:
-            store[key] = _readonly(method(self, *args))
+            store[key] = frozen_tree(method(self, *args))
         return store[key]
 
     return cached

@@ -59,6 +59,7 @@ from . import __version__
 from . import space_file as sf
 from .box import Dims
 from .design import Design
+from .frozen import frozen
 from .metrics import DEFAULT_METRICS, FOLD_KINDS, _check_weights, get_metric, register_metric
 from .metrics import _REGISTRY as _METRICS
 
@@ -305,14 +306,14 @@ class DesignSpace:
             if not isinstance(name, str) or not name.isidentifier() or name != name.lower() or name.endswith("_norm"):
                 raise ValueError(f"bad metric name {name!r} in space")
         self.ease_weights = dict(meta["ease_weights"])
-        self.seeds = _ro(np.array([r.seed for r in acc], dtype=np.int64))
+        self.seeds = frozen(np.array([r.seed for r in acc], dtype=np.int64))
         self._texts = [r.design for r in acc]
         self.topologies = tuple(r.topology for r in acc)
-        self.raw = _ro(np.array([json.loads(r.metrics) for r in acc], float).reshape(len(acc), len(self.metrics)))
+        self.raw = frozen(np.array([json.loads(r.metrics) for r in acc], float).reshape(len(acc), len(self.metrics)))
         self._higher = np.array([m.higher_is_better for m in self.metrics])
-        self.lo = _ro(self.raw.min(axis=0))
-        self.hi = _ro(self.raw.max(axis=0))
-        self.normalized = _ro(normalize(self.raw, self.lo, self.hi, self._higher))
+        self.lo = frozen(self.raw.min(axis=0))
+        self.hi = frozen(self.raw.max(axis=0))
+        self.normalized = frozen(normalize(self.raw, self.lo, self.hi, self._higher))
         self._col = {n: j for j, n in enumerate(self.metric_names)}
         self._designs: dict[int, Design] = {}
         self._patterns: dict[int, Any] = {}
@@ -605,11 +606,6 @@ class DesignSpace:
         if partial is not None:
             os.replace(partial, path)
         return cls({**meta, **_final_meta(rows)}, rows)
-
-
-def _ro(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
-    return a
 
 
 class _Designs(Sequence):

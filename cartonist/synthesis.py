@@ -204,8 +204,10 @@ def synthesize(dims, seed: int | None = None, *, max_topologies: int = MAX_TOPOL
             dims = Dims(*dims)
         except TypeError:
             raise ValueError("dims must be (length, width, height)") from None
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**63):
+        raise ValueError(f"seed must be a non-negative integer below 2^63, got {seed!r}")
+    if isinstance(max_topologies, bool) or not isinstance(max_topologies, (int, np.integer)) or max_topologies < 1:
+        raise ValueError(f"max_topologies must be a positive integer, got {max_topologies!r}")
     rng = np.random.default_rng(seed)
     last = "no attempt made"
     for _ in range(max_topologies):

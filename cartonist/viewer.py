@@ -33,7 +33,7 @@ import numpy as np
 
 from .folding import FoldSequence, folding_sequence
 from .geometry.hinges import HingeTree, fold_time
-from .pattern import Pattern
+from .pattern import Pattern, as_pattern
 
 __all__ = ["ViewerWarning", "show", "animate_fold", "fold_tracks"]
 
@@ -95,6 +95,7 @@ def _reachable(ocp, port: int | None) -> bool:
 def _model(pattern: Pattern, t, thickness: float, frame: str, seq: FoldSequence | None):
     from .geometry.assembly import assembly
 
+    pattern = as_pattern(pattern)
     gap = 0.0 if thickness > 0 else SCREEN_GAP * pattern.dims.largest
     return assembly(pattern, t, thickness=thickness, gap=gap, frame=frame, sequence=seq)
 
@@ -177,6 +178,7 @@ def animate_fold(pattern: Pattern, speed: float = 1.0, *, seconds_per_step: floa
     """
     if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
         raise ValueError(f"speed must be a finite number > 0, got {speed!r}")
+    pattern = as_pattern(pattern)
     seq = folding_sequence(pattern)
     tracks = fold_tracks(pattern, seconds_per_step, 0.0, seq)
     root = _model(pattern, "flat", thickness, "box", seq)

@@ -358,7 +358,16 @@ def test_random_design_changes_the_pattern(page):
 
 
 def test_step_fold_and_unfold_change_the_3d_state(page):
+    from cartonist import synthesize
+    from cartonist.explorer.views import FoldMesh
+
     p = page.page
+    # a known design whose first step turns a whole wall (the page state is shared: it may show anything)
+    known = synthesize((120, 80, 50), seed=7)
+    path = page.tmp / "seed7.json"
+    path.write_text(known.design.to_json())
+    p.set_input_files("#load-input", str(path))
+    p.wait_for_function("() => document.querySelector('#design-title').innerText.includes('seed7.json')")
     label = "() => document.querySelector('#fold-label').innerText"
     p.locator("#fold-slider [role=slider]").focus()
     p.keyboard.press("Home")  # flat; the label is the server's answer
@@ -373,8 +382,9 @@ def test_step_fold_and_unfold_change_the_3d_state(page):
     one_pts = page.state("fold_points")
     one_img = p.locator("#view3d canvas").screenshot()
     assert len(one_pts) == len(flat_pts) and one_pts != flat_pts
+    assert one_pts == FoldMesh(known).points(1.0)  # exactly the server's state after step 1
     moved = max(abs(a - b) for a, b in zip(one_pts, flat_pts))
-    assert moved > 10  # mm: a panel turned about its crease
+    assert moved > 100  # mm: the front wall turned about its crease
     assert _png_diff(flat_img, one_img) > 0.002, "the 3D view did not redraw"
     assert p.inner_text("#fold-label").startswith("step 1 of")
     # the folding panel is green in 3D and in 2D
@@ -587,3 +597,33 @@ def test_cancel_stops_the_rebuild_and_keeps_the_server_and_its_space(page, serve
     p.click("#btn-random")
     assert page.wait_design_change(before) != before  # the old space still answers
 
+
+
+def test_explore_this_size_keeps_the_loaded_design_and_the_notice_goes_with_it(page):
+    from cartonist import synthesize
+
+    p = page.page
+    p.fill("#input-samples", "30")
+    other = page.tmp / "other.json"
+    other.write_text(synthesize((90, 60, 40), seed=3).design.to_json())
+    before = page.design()
+    p.set_input_files("#load-input", str(other))
+    loaded = page.wait_design_change(before)
+    p.wait_for_selector("#alert-notice")
+    assert "90 × 60 × 40" in p.inner_text("#alert-notice")
+    p.click("#btn-notice-size")
+    p.wait_for_function("() => document.querySelector('#space-info').innerText.startsWith('90 × 60 × 40')",
+                        timeout=120000)
+    assert page.settle() == loaded  # still the user's design, now inside its own space
+    assert "Loaded other.json" in p.inner_text("#design-title")
+    assert re.fullmatch(r"[01]\.\d{3}", p.locator("#row-efficiency .cx-actual-norm").inner_text())
+    assert p.locator("#alert-notice").count() == 0
+    # a design for another size again: once a slider brings a design of the space, the notice goes
+    third = page.tmp / "third.json"
+    third.write_text(synthesize((120, 80, 50), seed=1).design.to_json())
+    p.set_input_files("#load-input", str(third))
+    shown = page.wait_design_change(loaded)
+    p.wait_for_selector("#alert-notice")
+    page.slider_key("efficiency", "Home" if page.target("efficiency") > 0.5 else "End")
+    page.wait_design_change(shown)
+    p.wait_for_selector("#alert-notice", state="detached", timeout=10000)

@@ -94,6 +94,7 @@ def test_pattern_svg_draws_cuts_dashed_creases_grey_overlaps_and_labels(patterns
         assert len(panels) == len(p.panels)
         for e, panel in zip(panels, p.panels):
             assert (e.get("fill") == OVERLAP_FILL) == (panel.mechanism is not None)
+            assert e.find("s:title", ns).text == panel.role.replace("_", " ")  # a tooltip names every panel
         creases = root.find(".//s:g[@class='cx-creases']", ns)
         assert creases.get("stroke-dasharray")
         assert len(creases) == sum(1 for e in p.edges if e[2] == "M")
@@ -101,6 +102,9 @@ def test_pattern_svg_draws_cuts_dashed_creases_grey_overlaps_and_labels(patterns
         assert len(cuts) == len(p.cut_loops) + len(p.slits)
         texts = [t.text for t in root.findall(".//s:text", ns)]
         assert {q.role for q in p.panels if q.mechanism is None} <= set(texts)
+        w = float(root.get("viewBox").split()[2])
+        h = float(root.get("viewBox").split()[3])
+        assert all(float(t.get("font-size")) >= max(w, h) / 110 for t in root.findall(".//s:text", ns))
         assert root.get("data-design") == "abc"
     assert highlight_css([2, 5]) == ".cx-pattern .cx-p-2,.cx-pattern .cx-p-5{fill:#9fd8a8}"
     assert highlight_css([]) == ""

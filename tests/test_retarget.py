@@ -278,3 +278,21 @@ def test_retargeted_step_and_dxf_read_back(tmp_path):
 
     outline = doc.modelspace().query('LWPOLYLINE[layer=="CUT"]')[0]
     assert math.isclose(abs(poly_area(list(ezdxf.path.make_path(outline).flattening(0.001)))), p.area, rel_tol=1e-5)
+
+
+def test_readme_retarget_commands_run_as_written(tmp_path, monkeypatch, capsys):
+    """Every command of the README's retarget block, after its first `generate`, succeeds."""
+    import re
+    import shlex
+    from pathlib import Path
+
+    readme = (Path(__file__).parent.parent / "README.md").read_text()
+    block = re.search(r"```sh\n(cartonist retarget .*?)```", readme, re.S).group(1)
+    commands = [shlex.split(line.split("#")[0]) for line in block.splitlines() if line.startswith("cartonist ")]
+    assert sum(c[1] == "retarget" for c in commands) == 6
+    monkeypatch.chdir(tmp_path)
+    assert main(["generate", "120x80x50", "--seed", "7", "-o", "out/", "--formats", "fold"]) == 0  # the README's first
+    for argv in commands:
+        assert main(argv[1:]) == 0, (argv, capsys.readouterr().err)
+    for folder in ("frustum", "slant", "step", "round", "gusset", "tray"):
+        assert audit(build_pattern(Design.from_json((tmp_path / folder / "design.json").read_text()))).ok

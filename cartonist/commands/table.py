@@ -10,10 +10,9 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import sys
 
-from ..cli import EXIT_OK
+from ..cli import EXIT_OK, quiet_stdout
 from .space import space_file_arg
 
 
@@ -31,8 +30,7 @@ def run(args) -> int:
             w.writerow([i, d["seed"], d["net"], ";".join(m["type"] for m in d["mechanisms"]), *raw[i], *norm[i]])
         sys.stdout.flush()
     except BrokenPipeError:  # `cartonist table x.ctn | head`
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
+        quiet_stdout()
     return EXIT_OK
 
 

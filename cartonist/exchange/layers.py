@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 from dataclasses import dataclass, replace
 from enum import Enum
@@ -194,19 +195,22 @@ PRESETS: dict[str, LayerMap] = {"default": DEFAULT_LAYERS, "inventor": INVENTOR_
 
 
 def as_layer_map(layers) -> LayerMap:
-    """``None`` (default map), a preset name, a :class:`LayerMap`, or a partial
-    ``{LineKind: LayerStyle}`` dict laid over the default map."""
+    """``None`` (default map), a preset name, a ``.toml``/``.json`` file (str or
+    path), a :class:`LayerMap`, a partial ``{LineKind: LayerStyle}`` dict laid
+    over the default map, or a dict in the file's shape
+    (``{"cut": {"name": "KNIFE"}}``)."""
     if layers is None:
         return DEFAULT_LAYERS
     if isinstance(layers, LayerMap):
         return layers
-    if isinstance(layers, str):
-        if layers not in PRESETS:
-            raise ValueError(f"unknown layer preset {layers!r}; expected one of {', '.join(PRESETS)}")
-        return PRESETS[layers]
+    if isinstance(layers, (str, os.PathLike)):
+        return load_layers(os.fspath(layers))
     if isinstance(layers, Mapping):
-        return LayerMap({**DEFAULT_LAYERS, **layers})
-    raise ValueError(f"layers must be a preset name, a LayerMap or a dict, not {type(layers).__name__}")
+        if layers and all(isinstance(k, LineKind) for k in layers):
+            return LayerMap({**DEFAULT_LAYERS, **layers})
+        return layer_map_from_dict(dict(layers))
+    raise ValueError(f"layers must be a preset name, a .toml/.json file, a LayerMap or a dict, "
+                     f"not {type(layers).__name__}")
 
 
 def nearest_aci(rgb: str) -> int:

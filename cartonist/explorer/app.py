@@ -67,7 +67,7 @@ html { overflow-y: auto !important; }
 .cx-views { display: grid; grid-template-columns: 1fr 1fr; gap: 8px; min-height: 0; }
 .cx-views > .v-card { min-height: 0; }
 .cx-plots { display: flex; gap: 10px; justify-content: space-around; }
-.cx-plot { position: relative; flex: 0 1 auto; height: min(31vh, 310px); aspect-ratio: 1 / 1; cursor: crosshair; }
+.cx-plot { position: relative; flex: 0 1 min(31vh, 310px); min-width: 0; aspect-ratio: 1 / 1; cursor: crosshair; }
 .cx-plot > .cx-layer { position: absolute; inset: 0; }
 .cx-plot > .cx-marks { pointer-events: none; }
 .cx-pattern-box { min-height: 0; padding: 4px; }
@@ -82,6 +82,7 @@ html { overflow-y: auto !important; }
 .cx-metric-label .cx-sym { font-style: italic; font-weight: 600; }
 .cx-weight input { text-align: right; }
 .cx-legend { font-size: 0.75rem; color: #616161; display: flex; gap: 12px; align-items: center; }
+.cx-card-title .cx-legend { flex-wrap: wrap; justify-content: flex-end; row-gap: 0; margin-left: 12px; min-width: 0; }
 .cx-legend .cx-sw { display: inline-block; width: 14px; height: 10px; border: 1px solid #777; vertical-align: middle; margin-right: 3px; }
 .cx-legend .cx-cut { display: inline-block; width: 18px; border-top: 2px solid #1b1b1b; vertical-align: middle; margin-right: 3px; }
 .cx-legend .cx-crease { display: inline-block; width: 18px; border-top: 2px dashed #1f5fbf; vertical-align: middle; margin-right: 3px; }
@@ -141,6 +142,8 @@ class ExplorerApp:
         self._recent: OrderedDict[str, DesignView] = OrderedDict()
         self._rev = 0
         self._build: SpaceBuild | None = None
+        self._keep = None  # a loaded design to show again once a rebuild for its size is done
+        self._fitted = None  # the (lo, hi) box the 3D camera was last fitted to
         self._build_task: asyncio.Task | None = None
         self._tmp = Path(tempfile.mkdtemp(prefix="cartonist-explorer-"))
         self._active: tuple[int, ...] = ()
@@ -324,7 +327,7 @@ class ExplorerApp:
                 v3.VSpacer()
                 html.Span("{{ design_title }}", classes="text-caption", id="design-title")
             with v3.VCardText(classes="pa-2 pt-0"):
-                with html.Div(id="metric-sliders"):
+                with html.Div(id="metric-sliders", classes="pt-5"):  # room for the thumb label
                     with html.Div(v_for="(m, i) in metrics", key="m.name", classes="cx-metric-row"):
                         with html.Div(classes="cx-metric-label"):
                             html.Span("{{ m.label }}")
@@ -558,6 +561,8 @@ class ExplorerApp:
             "view_rev": self._rev,
         })
         self._push_text()
+        if old is not None and old is not view:
+            self._refit_if_needed()
 
     def _push_text(self) -> None:
         target = [self.session.target[n] for n in self.session.names]
@@ -624,6 +629,7 @@ class ExplorerApp:
                     if view is self._current:
                         self._push_text()
                     else:
+                        self._clear_notice()
                         self._show(view)
             except Exception as e:  # noqa: BLE001 - shown, never a dead page
                 with self.state:
@@ -637,8 +643,13 @@ class ExplorerApp:
         except ValueError as e:
             self._put(error=str(e))
             return
-        self._put(notice="")
+        self._clear_notice()
         self._show(view)
+
+    def _clear_notice(self) -> None:
+        """The notice is about a loaded design: it goes when another is shown."""
+        self._put(notice="")
+        self._put(notice_dims=None)
 
     def on_plot_click(self, k=None, fx=None, fy=None, *_) -> None:
         if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k < len(self.scatter.pairs):
@@ -650,6 +661,7 @@ class ExplorerApp:
         if hit is not None:
             view = self.session.select(hit)
             self.state.targets = dict(self.session.target)
+            self._clear_notice()
             self._show(view)
             return
         i, j = self.scatter.pairs[k]
@@ -679,8 +691,7 @@ class ExplorerApp:
                              f"the design space is for {self.session.dims} mm. Its normalized values are not shown.")
             self._put(notice_dims=[d.length, d.width, d.height])
         else:
-            self._put(notice="")
-            self._put(notice_dims=None)
+            self._clear_notice()
         self._show(view)
         self._message(f"Loaded {shown}")
 
@@ -776,10 +787,25 @@ class ExplorerApp:
         self._go(math.ceil(base - 1e-6) - 1.0)
 
     def reset_camera(self, *_) -> None:
-        """Look at the carton from the front right, above, so that it fits as it is
-        now and closed (a new page, a new space: folding on stays in view)."""
-        mesh = self._current.mesh
-        self._fit(mesh.points(self.fold_t) + mesh.points(float(mesh.n_steps)), 1.1)
+        """Look at the carton from the front right, above, so that it stays in
+        view all the way from flat to closed (a new page, a new space, a design
+        that would not fit the last view)."""
+        lo, hi = self._current.mesh.envelope
+        self._fitted = (lo, hi)
+        self._fit(np.vstack([lo, hi]), 1.05)
+
+    def _refit_if_needed(self) -> None:
+        """Refit when the current design's envelope leaves the fitted box, or is
+        much smaller than it; similar designs (a slider drag) keep the view."""
+        lo, hi = self._current.mesh.envelope
+        fitted = getattr(self, "_fitted", None)
+        if fitted is None:
+            return
+        flo, fhi = fitted
+        slack = 0.05 * float(np.linalg.norm(fhi - flo))
+        inside = bool(np.all(lo >= flo - slack) and np.all(hi <= fhi + slack))
+        if not inside or np.linalg.norm(hi - lo) < 0.6 * np.linalg.norm(fhi - flo):
+            self.reset_camera()
 
     def fit_view(self, *_) -> None:
         """The fit button: close in on the carton as it is now."""
@@ -878,13 +904,16 @@ class ExplorerApp:
         d = self.state.notice_dims
         if isinstance(d, list) and len(d) == 3:
             self.state.box_l, self.state.box_w, self.state.box_h = d
-            self._put(notice="")
-            self._put(notice_dims=None)
+            self._clear_notice()
+            cur = self._current
             self.on_rebuild()
+            if self._build is not None and cur.source == "loaded":
+                self._keep = (cur.design, cur.name)  # shown again, with its normalized values, in the new space
 
     def on_rebuild(self, *_) -> None:
         if self._build is not None:
             return
+        self._keep = None
         s = self.state
         try:
             dims = parse_dims(s.box_l, s.box_w, s.box_h)
@@ -944,7 +973,11 @@ class ExplorerApp:
             self.session = Session(space, target=target, weights=weights)
             self.scatter = self._make_scatter(space)
             self._space_changed(reset_view=False)
-            self._show(self.session.current, fold=DEFAULT_FOLD)
+            keep, self._keep = getattr(self, "_keep", None), None
+            view = self.session.current
+            if keep is not None and keep[0].dims == space.dims:
+                view = self.session.load(*keep)
+            self._show(view, fold=DEFAULT_FOLD)
             self.reset_camera()
             self._message(f"Design space ready: {len(space)} designs for {space.dims} mm")
 

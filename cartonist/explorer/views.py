@@ -17,6 +17,8 @@ Pure numpy and strings, no web framework, so it can be tested on its own.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import math
 from xml.sax.saxutils import escape
 
@@ -76,6 +78,10 @@ def is_overlap(panel) -> bool:
     return panel.mechanism is not None
 
 
+#: labels smaller than the drawing's size over this are left out (about 4 px in a 500 px view)
+LEGIBLE_FRACTION = 110
+
+
 def pattern_svg(pattern: Pattern, *, labels: bool = True, ident: str = "") -> str:
     """The flat pattern as an SVG element sized to its container (y up, mm)."""
     x0, y0, x1, y1 = pattern.bounds
@@ -88,6 +94,7 @@ def pattern_svg(pattern: Pattern, *, labels: bool = True, ident: str = "") -> st
     stroke = size / 450
     dash = f"{_f(size / 90)},{_f(size / 150)}"
     v = pattern.vertices
+    placed = label_positions(pattern)
     parts = [
         f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {_f(w)} {_f(h)}" width="100%" height="100%" '
         f'preserveAspectRatio="xMidYMid meet" role="img" data-design="{escape(ident)}" class="cx-pattern">',
@@ -98,7 +105,7 @@ def pattern_svg(pattern: Pattern, *, labels: bool = True, ident: str = "") -> st
         pts = [tuple(v[k]) for k in p.vertices]
         fill = OVERLAP_FILL if is_overlap(p) else TRUNK_FILL
         parts.append(f'<path class="cx-p cx-p-{i}" data-role="{escape(p.role)}" fill="{fill}" '
-                     f'd="{_path(pts, p.bulges, True, tx)}"/>')
+                     f'd="{_path(pts, p.bulges, True, tx)}"><title>{escape(placed[i][0])}</title></path>')
     parts.append("</g>")
     parts.append(f'<g fill="none" stroke="{CREASE_STROKE}" stroke-width="{_f(stroke)}" stroke-dasharray="{dash}" '
                  f'class="cx-creases">')
@@ -114,12 +121,13 @@ def pattern_svg(pattern: Pattern, *, labels: bool = True, ident: str = "") -> st
         base = max(3.0, min(9.0, pattern.dims.largest / 14))
         parts.append('<g font-family="Roboto, sans-serif" text-anchor="middle" dominant-baseline="middle" '
                      'fill="#3a3a3a" class="cx-labels">')
-        for i, (text, cx, cy) in enumerate(label_positions(pattern)):
+        legible = size / LEGIBLE_FRACTION
+        for i, (text, cx, cy) in enumerate(placed):
             out = pattern.panel_outline(i, 4)
             pw, ph = np.ptp(out[:, 0]), np.ptp(out[:, 1])
             fs = min(base, 0.8 * ph, 1.7 * pw / max(len(text), 1))
-            if fs < 1.6:
-                continue  # too small to read: the panel is a sliver
+            if fs < legible:
+                continue  # too small to read at the drawing's scale: the panel's tooltip names it
             x, y = tx((cx, cy))
             parts.append(f'<text x="{_f(x)}" y="{_f(y)}" font-size="{_f(fs)}">{escape(text)}</text>')
         parts.append("</g>")
@@ -274,6 +282,15 @@ class FoldMesh:
         m = (self.frame @ self.sequence.state_at(self.clamp(t)))[self.owner]  # (K, 4, 4)
         p = np.einsum("kij,kj->ki", m[:, :3, :2], self.flat) + m[:, :3, 3] + m[:, :3, 2] * self._shift[:, None]
         return np.round(p, 2).ravel().tolist()
+
+    @cached_property
+    def envelope(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lo, hi)`` corners of a box that holds the carton at every fold time:
+        the states at every half step (a panel turning 90 degrees reaches
+        farthest out part-way, so the step ends alone are not enough)."""
+        ts = np.arange(0.0, self.n_steps + 0.25, 0.5)
+        pts = np.vstack([np.asarray(self.points(float(t))).reshape(-1, 3) for t in ts])
+        return pts.min(axis=0), pts.max(axis=0)
 
     def step_at(self, t: float) -> int:
         """Index of the step under way at time ``t`` (the next one at a step boundary)."""

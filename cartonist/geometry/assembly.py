@@ -27,12 +27,14 @@ share the corner strip, as zero-offset thickening does.)
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 from build123d import Color, Compound, Face, Location, Solid, Vector
 from OCP.gp import gp_Trsf
 
 from ..folding import FoldSequence
-from ..pattern import Pattern
+from ..pattern import Pattern, as_pattern
 from .b3d import outline_face
 from .hinges import ROOT_LABEL, HingeTree, check_thickness, fold_time, layer_offsets
 from .palette import role_color
@@ -66,6 +68,10 @@ def panel_part(pattern: Pattern, i: int, z: float = 0.0, thickness: float = 0.0)
     return shape
 
 
+#: the widest display gap between stacking layers, as a fraction of the box's largest side
+MAX_GAP_RATIO = 0.05
+
+
 def assembly(pattern: Pattern, t=None, *, thickness: float = 0.0, gap: float = 0.0, stack: bool = True,
              frame: str = "box", sequence: FoldSequence | None = None) -> Compound:
     """The carton at fold time ``t`` as a build123d ``Compound`` hinge hierarchy.
@@ -85,12 +91,16 @@ def assembly(pattern: Pattern, t=None, *, thickness: float = 0.0, gap: float = 0
     Raises:
         ValueError: a fold time out of range, or a bad thickness.
     """
+    pattern = as_pattern(pattern)
     tree = HingeTree(pattern)
     seq = sequence if sequence is not None else tree.sequence
     angles = seq.angles_at(fold_time(seq, t))
     thickness = check_thickness(pattern, thickness)
-    if not np.isfinite(gap) or gap < 0:
-        raise ValueError(f"gap must be a finite number >= 0, got {gap!r}")
+    if isinstance(gap, bool) or not isinstance(gap, numbers.Real) or not np.isfinite(gap) or gap < 0:
+        raise ValueError(f"gap must be a finite number >= 0 mm, got {gap!r}")
+    if gap > MAX_GAP_RATIO * pattern.dims.largest:
+        raise ValueError(f"gap {gap:g} mm is too wide for a {pattern.dims} mm box "
+                         f"(at most {MAX_GAP_RATIO * pattern.dims.largest:g} mm)")
     z = layer_offsets(seq, max(thickness, float(gap)), stack)
 
     def node(i: int):

@@ -39,27 +39,8 @@ HINGE_SUFFIX = "_hinge"
 
 
 def fold_time(seq: FoldSequence, t=None) -> float:
-    """A fold time in ``[0, seq.n_steps]`` from ``None``/``"closed"``, ``"flat"`` or a number.
-
-    Raises:
-        ValueError: not a finite number in range, or an unknown name.
-    """
-    n = seq.n_steps
-    if t is None:
-        return float(n)
-    if isinstance(t, str):
-        key = t.strip().lower()
-        if key in ("closed", "folded", "end"):
-            return float(n)
-        if key in ("flat", "start"):
-            return 0.0
-        raise ValueError(f"fold time must be a number in [0, {n}], 'flat' or 'closed', got {t!r}")
-    if isinstance(t, bool) or not isinstance(t, (int, float, np.integer, np.floating)):
-        raise ValueError(f"fold time must be a number in [0, {n}], got {t!r}")
-    v = float(t)
-    if not math.isfinite(v) or v < 0 or v > n:
-        raise ValueError(f"fold time must lie in [0, {n}] (the design folds in {n} steps), got {t!r}")
-    return v
+    """A fold time in ``[0, seq.n_steps]``: see :meth:`FoldSequence.fold_time`."""
+    return seq.fold_time(t)
 
 
 def rx(angle_deg: float) -> np.ndarray:
@@ -176,6 +157,9 @@ def layer_offsets(seq: FoldSequence, pitch: float, stack: bool = True) -> np.nda
 
 #: the thickest board accepted, as a fraction of the box's smallest dimension
 MAX_THICKNESS_RATIO = 0.05
+#: the thinnest board that makes solids (mm); tissue paper is about 0.02 mm, and
+#: far thinner offsets fall below the kernel's tolerances
+MIN_THICKNESS = 0.01
 
 
 def max_thickness(pattern: Pattern) -> float:
@@ -191,6 +175,9 @@ def check_thickness(pattern: Pattern, thickness) -> float:
     v = float(thickness)
     if not math.isfinite(v) or v < 0:
         raise ValueError(f"thickness must be a finite number >= 0 mm, got {thickness!r}")
+    if 0 < v < MIN_THICKNESS:
+        raise ValueError(f"thickness {v:g} mm is thinner than any board (at least {MIN_THICKNESS:g} mm; "
+                         f"0 gives zero-thickness faces)")
     limit = max_thickness(pattern)
     if v > limit:
         raise ValueError(f"thickness {v:g} mm is too thick for a {pattern.dims} mm box "
