@@ -338,7 +338,7 @@ class Carton:
         tabs = len(kinds) - len(opening)
         seed = f", seed={d.seed}" if d.seed is not None else ""
         shape = _retargeted_to(d)
-        shape = f" retargeted to {shape}" if shape else ""
+        shape = f" retargeted ({shape})" if shape else ""
         return (f"<Carton {d.dims} mm{shape}{seed}: net {d.net}, {', '.join(opening)}, "
                 f"{tabs} tab{'s' if tabs != 1 else ''}>")
 
@@ -695,8 +695,8 @@ def _check_path(path: str | os.PathLike) -> Path:
 
 
 def _retargeted_to(design: Design) -> str:
-    """``"top [100.0, 60.0], ..."`` for a retargeted design, ``""`` for a cuboid one."""
+    """``"top 100 x 60, ..."`` for a retargeted design, ``""`` for a cuboid one."""
     target = getattr(design, "target", None)
     if target is None or getattr(design, "source", None) is None:
         return ""
-    return ", ".join(f"{k} {v}" for k, v in target.to_dict().items())
+    return target.describe()

@@ -42,6 +42,7 @@ import itertools
 import math
 import os
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterator, Mapping
 
@@ -482,11 +483,21 @@ class FitResult:
 
         return Carton.from_pattern(self.pattern)
 
+    @cached_property
+    def _product_brep(self) -> "Shape":
+        """The product as B-rep: an STL mesh becomes planar triangles sewn into a
+        solid (a STEP file cannot carry a bare triangulation)."""
+        if self.product.solids() or self.product.edges():
+            return self.product
+        from .geometry.mesh import mesh_solid
+
+        return mesh_solid(self.product, 1e-5 * max(1.0, max(self.box.extent)))
+
     def placed_product(self) -> "Compound":
         """The product moved into the carton's frame, labelled ``product``."""
         import build123d as bd
 
-        placed = bd.Compound(self.product.wrapped).moved(_location(self.placement))
+        placed = bd.Compound(self._product_brep.wrapped).moved(_location(self.placement))
         placed.label = "product"
         placed.color = bd.Color(*PRODUCT_COLOR)
         return placed

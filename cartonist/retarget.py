@@ -124,6 +124,24 @@ class Target:
                        "give top as (L, w) or no slant")
         return out
 
+    def describe(self) -> str:
+        """The shape in words: ``"top 100 x 60, open top"``."""
+        parts = []
+        if self.top is not None:
+            parts.append(f"top {self.top[0]:g} x {self.top[1]:g}")
+        if self.slant:
+            parts.append(f"front edge of the top {self.slant:+g} mm")
+        if self.step is not None:
+            parts.append(f"step {self.step[1]:g} x {self.step[2]:g} along the {self.step[0]} top edge")
+        if self.round_corner is not None:
+            a, b, r, k = self.round_corner
+            parts.append(f"{a}/{b} corner rounded to r {r:g} in {k} strips")
+        if self.crease_corner is not None:
+            parts.append(f"{self.crease_corner[0]}/{self.crease_corner[1]} corner closed by a crease")
+        if self.open:
+            parts.append(f"open {', '.join(self.open)}")
+        return ", ".join(parts) or "the cuboid"
+
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {}
         if self.top is not None:
@@ -597,7 +615,9 @@ def _retarget_onto(design: Design, target: Target, solid: Solid, gone: set[str],
         try:
             params.append(_initial(mech, spec.param_dict, rng))
         except ValueError as e:
-            raise RetargetError(f"{spec.type} on {spec.face}/{spec.edge}: {e}") from None
+            where = f"{spec.type} on {spec.face}/{spec.edge}"
+            msg = str(e)
+            raise RetargetError(msg if msg.startswith(where) else f"{where}: {msg}") from None
     # greedy projection: a tab that overlaps in the flat first moves to the
     # other side of its seam (once); then mechanisms whose panels leave their
     # face or still overlap shrink towards their lower bounds

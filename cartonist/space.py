@@ -555,7 +555,7 @@ class DesignSpace:
         ``<path>.partial``, which is renamed to ``path`` when the build is
         complete. Running again with the same box, seed, metrics and weights
         continues an interrupted build, or extends a finished one to a larger
-        ``n``; other options are refused unless ``overwrite``.
+        ``n``; a smaller ``n`` and other options are refused unless ``overwrite``.
 
         Raises:
             ValueError: on bad arguments, a file built with other options, or
@@ -585,6 +585,9 @@ class DesignSpace:
             elif path.exists() and not overwrite:
                 old, rows = sf.read(path)
                 _same_config(old, meta, path, "a space")
+                if old["n"] > n:
+                    raise ValueError(f"{path} already holds a space of {old['n']} samples; n = {n} would drop "
+                                     f"{old['n'] - n} of them: overwrite it to build a smaller one")
                 if old["n"] == n and old["metric_threshold"] == metric_threshold \
                         and old["geometry_threshold"] == geometry_threshold:
                     return cls(old, rows)  # already complete
@@ -601,6 +604,11 @@ class DesignSpace:
             if todo:
                 _run(conn, cfg, todo, progress, already=n - len(todo))
             rows = _finalize(conn, cfg)
+        except _NothingValid:
+            conn.close()
+            if partial is not None:  # every seed was tried and failed: nothing worth resuming
+                partial.unlink(missing_ok=True)
+            raise
         finally:
             conn.close()
         if partial is not None:
@@ -748,6 +756,10 @@ def _run(conn, cfg: dict, todo: list[int], progress: bool, already: int) -> None
             signal.signal(signal.SIGTERM, old_term)
 
 
+class _NothingValid(ValueError):
+    """Every sample of a build failed."""
+
+
 def _finalize(conn, cfg: dict) -> list[sf.Row]:
     """Decide acceptance over every sample and mark the working file complete."""
     meta = cfg["meta"]
@@ -758,7 +770,7 @@ def _finalize(conn, cfg: dict) -> list[sf.Row]:
     ok = [r for r in rows if r.ok]
     if not ok:
         first = rows[0].error if rows else "no samples"
-        raise ValueError(f"no sample succeeded for a {cfg['dims']} mm box (first error: {first})")
+        raise _NothingValid(f"no sample succeeded for a {cfg['dims']} mm box (first error: {first})")
     raw = np.array([json.loads(r.metrics) for r in ok], float)
     higher = np.array([m["higher_is_better"] for m in meta["metrics"]])
     pts = normalize(raw, raw.min(axis=0), raw.max(axis=0), higher)

@@ -112,7 +112,7 @@ def test_cartons_and_their_mechanisms_pickle(box, frustum):
 
 
 def test_a_retargeted_carton_keeps_its_shape(box, frustum):
-    assert "retargeted to top" in repr(frustum)
+    assert "retargeted (top 100 x 60)" in repr(frustum)
     with pytest.raises(ValueError, match="retargeted"):
         frustum.with_params(0, **{next(iter(frustum.mechanisms[0].params)): 1.0})
     other = frustum.with_seed(8)

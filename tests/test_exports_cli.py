@@ -95,6 +95,8 @@ def test_flags_come_from_the_registry(tmp_path, design_file, monkeypatch):
     lambda t, d: ["export", str(t / "nope.json"), "--dxf", str(t / "ok.dxf")],
     lambda t, d: ["export", str(t / "file.txt"), "--dxf", str(t / "ok.dxf")],  # not a design
     lambda t, d: ["export", str(d), "--fold", str(d)],  # would overwrite the design
+    lambda t, d: ["export", str(d), "--dxf", str(t / "a.svg")],  # DXF bytes under an SVG name
+    lambda t, d: ["export", str(d), "--pdf", str(t / "b.STEP")],
 ])
 def test_bad_exports_exit_2_with_one_line_and_write_nothing(tmp_path, design_file, capsys, make_args):
     (tmp_path / "file.txt").write_text("x")

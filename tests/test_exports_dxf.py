@@ -54,6 +54,13 @@ def test_dxf_outline_area_creases_and_slits(tmp_path, seed):
     assert doc.header["$INSUNITS"] == 4 and doc.header["$MEASUREMENT"] == 1
     assert doc.units == ezdxf.units.MM
     msp = doc.modelspace()
+    # the header's extents are the drawing's, for "zoom extents" in CAD and CAM tools
+    from ezdxf import bbox
+
+    box = bbox.extents(msp)
+    x0, y0, x1, y1 = pattern.bounds
+    assert tuple(doc.header["$EXTMIN"])[:2] == pytest.approx((x0, y0), abs=1e-6) == tuple(box.extmin)[:2]
+    assert tuple(doc.header["$EXTMAX"])[:2] == pytest.approx((x1, y1), abs=1e-6) == tuple(box.extmax)[:2]
     assert {e.dxftype() for e in msp} <= {"LWPOLYLINE", "LINE", "ARC"}
     # one closed polyline on the cut layer; its area (arcs as arcs) is the pattern's area
     outlines = msp.query('LWPOLYLINE[layer=="CUT"]')

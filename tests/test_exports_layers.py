@@ -66,6 +66,8 @@ BAD = [
     ({"cut": {"pointage": 0}}, "pointage"),
     ({"cut": {"pointage": True}}, "pointage must be a number"),
     ({"cut": {"cf2_type": 100}}, "cf2_type"),
+    ({"crease": {"cf2_type": 1}}, "CF2 line type 1 is used for both cut and crease"),
+    ({"cut": {"cf2_type": 2}}, "CF2 line type 2 is used for both cut and crease"),
     ([1, 2], "must be a table/object"),
 ]
 

@@ -204,9 +204,10 @@ def test_fit_command_writes_generate_files_and_fit_json(files, tmp_path, capsys)
         assert (out / name).read_bytes() == (gen / name).read_bytes(), name
 
 
-def test_fit_command_oriented_with_product(files, tmp_path):
+@pytest.mark.parametrize("name", ["tilted.step", "tilted.stl"])
+def test_fit_command_oriented_with_product(files, tmp_path, name):
     out = tmp_path / "o"
-    assert main(["fit", str(files["tilted.step"]), "--oriented", "--with-product", "--clearance", "2",
+    assert main(["fit", str(files[name]), "--oriented", "--with-product", "--clearance", "2",
                  "--formats", "step,dxf", "-o", str(out)]) == 0
     assert sorted(p.name for p in out.iterdir()) == ["design.json", "fit.json", "folded.step", "pattern.dxf"]
     tree = import_step(out / "folded.step")
@@ -217,6 +218,7 @@ def test_fit_command_oriented_with_product(files, tmp_path):
     pb = product.bounding_box()
     assert (pb.min.X, pb.min.Y, pb.min.Z, pb.max.X, pb.max.Y, pb.max.Z) == pytest.approx((2, 2, 2, 42, 32, 22),
                                                                                           abs=1e-4)
+    assert product.volume == pytest.approx(40 * 30 * 20, rel=1e-6)  # a solid, an STL mesh included
     carton = next(c for c in root.children if c.label == "carton")
     cb = carton.bounding_box()
     assert (cb.min.X, cb.min.Y, cb.min.Z, cb.max.X, cb.max.Y, cb.max.Z) == pytest.approx((0, 0, 0, 44, 34, 24),

@@ -239,3 +239,19 @@ def test_space_ctrl_c_keeps_samples_and_continues(space_file, tmp_path):
     assert r.returncode == 0, r.stderr
     assert not partial.exists()
     assert run("table", str(path)).stdout == run("table", str(space_file)).stdout
+
+
+def test_a_smaller_n_never_drops_samples_silently(space_file, tmp_path):
+    path = tmp_path / "copy.ctn"
+    path.write_bytes(space_file.read_bytes())
+    before = path.read_bytes()
+    r = run("space", "120x80x50", "-n", "40", "-o", str(path), "--seed", "500", "--workers", "1",
+            "--metric", "tabs=tests.test_space_cli:tab_count:min")
+    assert r.returncode == 2 and "already holds a space of 80 samples" in r.stderr and "overwrite" in r.stderr
+    assert path.read_bytes() == before and not (tmp_path / "copy.ctn.partial").exists()
+
+
+def test_a_box_with_no_valid_design_leaves_no_file(tmp_path):
+    r = run("space", "1x1x1", "-n", "4", "-o", str(tmp_path / "s.ctn"), "--workers", "1")
+    assert r.returncode == 2 and "no sample succeeded" in r.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -107,7 +107,7 @@ def output_path(text: str, flag: str) -> Path:
 
 def run(args) -> int:
     from ..design import load_design
-    from ..exchange import FORMATS, options_for, render, write_many
+    from ..exchange import FORMATS, options_for, render, suffix_problem, write_many
     from ..pattern import build_pattern
 
     targets: dict[str, Path] = {}
@@ -118,6 +118,9 @@ def run(args) -> int:
         if text is None:
             continue
         p = output_path(text, f"--{fmt}")
+        problem = suffix_problem(fmt, p)
+        if problem:
+            raise UsageError(f"--{fmt}: {problem}")
         key = p.resolve()
         if key in seen:
             raise UsageError(f"--{seen[key]} and --{fmt} both write {p}")

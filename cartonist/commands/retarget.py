@@ -93,8 +93,7 @@ def run(args) -> int:
     opts = render_options(args, pattern, formats)
     written = write_outputs(pattern, out, formats, **{f: options_for(f, opts) for f in formats})
     print(summary(pattern))
-    shape = ", ".join(f"{k} {v}" for k, v in target.to_dict().items())
-    print(f"  retargeted to {shape}; {len(pattern.panels)} panels; audit passes")
+    print(f"  retargeted: {target.describe()}; {len(pattern.panels)} panels; audit passes")
     print("  wrote " + ", ".join(str(p) for p in written))
     return EXIT_OK
 

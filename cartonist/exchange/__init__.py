@@ -35,6 +35,28 @@ _TABLE: dict[str, tuple[str, str, str]] = {
 FORMATS: tuple[str, ...] = tuple(_TABLE)
 
 
+#: other suffixes a format's files go by
+_ALIASES = {".step": (".stp",)}
+
+
+def suffixes(fmt: str) -> tuple[str, ...]:
+    """The file suffixes of format ``fmt`` (``.step`` and ``.stp`` for STEP)."""
+    own = Path(default_filename(fmt)).suffix
+    return (own, *_ALIASES.get(own, ()))
+
+
+def suffix_problem(fmt: str, path) -> str | None:
+    """Why ``path`` is a misleading name for a ``fmt`` file (it names another
+    format), or None. Suffixes that name no format are the user's business."""
+    suffix = Path(path).suffix.lower()
+    if not suffix or suffix in suffixes(fmt):
+        return None
+    for other in _TABLE:
+        if suffix in suffixes(other):
+            return f"{Path(path).name}: {suffix} is the suffix of {other.upper()} files, not {fmt.upper()}"
+    return None
+
+
 def default_filename(fmt: str) -> str:
     """File name that ``generate`` gives format ``fmt`` in its output folder."""
     return _TABLE[_known(fmt)][2]

@@ -128,7 +128,9 @@ class LayerStyle:
 class LayerMap(Mapping[LineKind, LayerStyle]):
     """An immutable, complete map from every :class:`LineKind` to its style.
 
-    Layer names must differ, so that each layer holds exactly one kind of line.
+    Layer names must differ, so that each layer holds exactly one kind of line,
+    and so must CF2 line types: they are how a die-maker's table tells a knife
+    from a creasing rule.
     """
 
     __slots__ = ("_styles", "preset")
@@ -141,6 +143,7 @@ class LayerMap(Mapping[LineKind, LayerStyle]):
         if extra:
             raise ValueError(f"layer map keys must be line kinds, got {extra[0]!r}")
         names: dict[str, LineKind] = {}
+        cf2: dict[int, LineKind] = {}
         for kind in LineKind:
             st = styles[kind]
             if not isinstance(st, LayerStyle):
@@ -149,6 +152,11 @@ class LayerMap(Mapping[LineKind, LayerStyle]):
             if other is not None:
                 raise ValueError(f"layer name {st.name!r} is used for both {other.value} and {kind.value}")
             names[st.name.upper()] = kind
+            other = cf2.get(st.cf2_type)
+            if other is not None:
+                raise ValueError(f"CF2 line type {st.cf2_type} is used for both {other.value} and {kind.value}; "
+                                 "a cutting table could not tell them apart")
+            cf2[st.cf2_type] = kind
         self._styles = {k: styles[k] for k in LineKind}
         self.preset = preset
 

@@ -139,3 +139,25 @@ def label_positions(pattern: Pattern) -> list[tuple[str, float, float]]:
         cy = ((pts[:, 1] + q[:, 1]) * cross).sum() / (6 * a)
         out.append((p.role.replace("_", " "), float(cx), float(cy)))
     return out
+
+
+#: the smallest label printed on a dieline (mm; about 3 pt)
+MIN_LABEL = 1.0
+
+
+def fitted_labels(pattern: Pattern, size: float, smallest: float) -> list[tuple[str, float, float, float]]:
+    """``(text, cx, cy, font size)`` of every panel label that fits its panel.
+
+    A label is drawn at ``size`` (mm) or smaller, so that it stays inside its
+    panel's extent (about 0.6 em per character across, one line high); a
+    label that would come out smaller than ``smallest`` is left out.
+    """
+    out = []
+    for i, (text, cx, cy) in enumerate(label_positions(pattern)):
+        pts = pattern.panel_outline(i, 4)
+        pw, ph = float(np.ptp(pts[:, 0])), float(np.ptp(pts[:, 1]))
+        fs = min(size, 0.8 * ph, 1.7 * pw / max(len(text), 1))
+        if fs >= smallest:
+            out.append((text, cx, cy, fs))
+    return out
+

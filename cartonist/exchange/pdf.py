@@ -31,7 +31,7 @@ from reportlab.pdfgen.canvas import Canvas
 
 from ..pattern import Pattern
 from .layers import LayerMap, LineKind, as_layer_map
-from .lines import Path2D, arc_geometry, label_positions, line_sets
+from .lines import MIN_LABEL, Path2D, arc_geometry, fitted_labels, line_sets
 
 PAPERS: dict[str, tuple[float, float] | None] = {
     "fit": None,
@@ -79,7 +79,8 @@ def tiling(pattern: Pattern, paper: str) -> Tiling:
         w, h = sheet_size(pattern)
         if max(w, h) > MAX_PAGE:
             raise ValueError(f"the {w:.0f} x {h:.0f} mm sheet is larger than the {MAX_PAGE:.0f} mm (200 inch) "
-                             "PDF page limit; tile it with paper a4 or letter")
+                             "PDF page limit; tile it over A4 or Letter pages (--paper a4, paper='a4'), "
+                             "or leave the PDF out (--formats without pdf)")
         return Tiling((w, h), (w, h), 1, 1)
     sw, sh = sheet_size(pattern, margin=0.0)
     best = None
@@ -168,9 +169,9 @@ def _draw_sheet(c: Canvas, pattern: Pattern, lm: LayerMap, margin: float, paper_
     # panel labels
     size = max(2.0, min(6.0, pattern.dims.largest / 30))
     c.setFillColor(GREY)
-    c.setFont("Helvetica", size)
-    for text, cx, cy in label_positions(pattern):
-        c.drawCentredString(cx + dx, cy + dy - size * 0.35, text)
+    for text, cx, cy, fs in fitted_labels(pattern, size, MIN_LABEL):  # each inside its panel
+        c.setFont("Helvetica", fs)
+        c.drawCentredString(cx + dx, cy + dy - fs * 0.35, text)
     # overall dimensions
     _dimension(c, (left, bottom - 8.0), (left + bw, bottom - 8.0), f"{bw:.1f} mm", (0, -1), 3.0)
     _dimension(c, (left - 8.0, bottom), (left - 8.0, bottom + bh), f"{bh:.1f} mm", (-1, 0), 3.0)

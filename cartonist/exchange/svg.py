@@ -22,7 +22,7 @@ from xml.sax.saxutils import escape, quoteattr
 
 from ..pattern import Pattern
 from .layers import LayerMap, LineKind, as_layer_map
-from .lines import Path2D, label_positions, line_sets
+from .lines import MIN_LABEL, Path2D, fitted_labels, line_sets
 
 MARGIN = 5.0
 HAIRLINE = 0.0254  # mm
@@ -100,8 +100,9 @@ def svg_text(pattern: Pattern, labels: bool = True, layers: LayerMap | str | Non
         size = max(2.0, min(8.0, pattern.dims.largest / 25))
         out.append(f'<g id="{ids[-1]}" inkscape:groupmode="layer" inkscape:label="LABELS" fill="#808080" '
                    f'font-family="sans-serif" font-size="{_fmt(size)}" text-anchor="middle">')
-        for text, cx, cy in label_positions(pattern):
-            out.append(f'<text x="{_fmt(cx - x0 + MARGIN)}" y="{_fmt(y1 - cy + MARGIN)}">{escape(text)}</text>')
+        for text, cx, cy, fs in fitted_labels(pattern, size, MIN_LABEL):  # each inside its panel
+            attr = f' font-size="{_fmt(fs)}"' if fs < size else ""
+            out.append(f'<text x="{_fmt(cx - x0 + MARGIN)}" y="{_fmt(y1 - cy + MARGIN)}"{attr}>{escape(text)}</text>')
         out.append("</g>")
     out.append("</svg>")
     return "\n".join(out) + "\n"

@@ -24,7 +24,7 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from ..exchange.lines import cut_paths, crease_paths, label_positions
+from ..exchange.lines import crease_paths, cut_paths, fitted_labels, label_positions
 from ..folding import FoldSequence, folding_sequence
 from ..pattern import Pattern, rotation_taking
 
@@ -121,13 +121,8 @@ def pattern_svg(pattern: Pattern, *, labels: bool = True, ident: str = "") -> st
         base = max(3.0, min(9.0, pattern.dims.largest / 14))
         parts.append('<g font-family="Roboto, sans-serif" text-anchor="middle" dominant-baseline="middle" '
                      'fill="#3a3a3a" class="cx-labels">')
-        legible = size / LEGIBLE_FRACTION
-        for i, (text, cx, cy) in enumerate(placed):
-            out = pattern.panel_outline(i, 4)
-            pw, ph = np.ptp(out[:, 0]), np.ptp(out[:, 1])
-            fs = min(base, 0.8 * ph, 1.7 * pw / max(len(text), 1))
-            if fs < legible:
-                continue  # too small to read at the drawing's scale: the panel's tooltip names it
+        # a label too small to read at the drawing's scale is left out: the panel's tooltip names it
+        for text, cx, cy, fs in fitted_labels(pattern, base, size / LEGIBLE_FRACTION):
             x, y = tx((cx, cy))
             parts.append(f'<text x="{_f(x)}" y="{_f(y)}" font-size="{_f(fs)}">{escape(text)}</text>')
         parts.append("</g>")
