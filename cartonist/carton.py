@@ -176,7 +176,9 @@ class Carton:
 
     Args:
         length, width, height: inside dimensions in mm (x, y, z of the closed box).
-        seed: synthesis seed; the same seed gives the same carton.
+        seed: synthesis seed; the same seed gives the same carton (``None``
+            draws fresh entropy: another carton every time, whose ``seed``
+            then reads None and its ``design.json`` is what reproduces it).
 
     Raises:
         ValueError: dimensions that are not finite positive numbers, a bad seed,

@@ -17,6 +17,7 @@ import argparse
 from pathlib import Path
 
 from ..cli import EXIT_OK, UsageError
+from .space import non_negative_arg
 
 
 def layers_arg(text: str):
@@ -47,26 +48,14 @@ def add_render_options(parser) -> None:
                         help="PDF page: fit (one page, the default), a4 or letter (tiled)")
 
 
-def _non_negative(text: str, what: str) -> float:
-    import math
-
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{what} must be a number, got {text!r}") from None
-    if not math.isfinite(v) or v < 0:
-        raise argparse.ArgumentTypeError(f"{what} must be a finite number >= 0, got {text!r}")
-    return v
-
-
 def fold_at_arg(text: str) -> float:
     """argparse type for ``--fold-at`` (its upper bound is checked against the design)."""
-    return _non_negative(text, "fold time")
+    return non_negative_arg(text, "fold time")
 
 
 def thickness_arg(text: str) -> float:
     """argparse type for ``--thickness`` (its upper bound is checked against the design)."""
-    return _non_negative(text, "thickness")
+    return non_negative_arg(text, "thickness")
 
 
 def add_step_options(parser) -> None:

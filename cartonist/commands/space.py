@@ -36,13 +36,14 @@ def unit_arg(text: str) -> float:
     return v
 
 
-def non_negative_arg(text: str) -> float:
+def non_negative_arg(text: str, what: str = "the value") -> float:
+    """argparse type: a finite number >= 0 (``what`` names it in the message)."""
     try:
         v = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"{what} must be a number, got {text!r}") from None
     if not math.isfinite(v) or v < 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"{what} must be a finite number >= 0, got {text!r}")
     return v
 
 
