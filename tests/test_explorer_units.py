@@ -264,3 +264,25 @@ def test_importing_cartonist_does_not_load_trame():
             "bad = [m for m in sys.modules if m.split('.')[0] in ('trame', 'trame_server', 'vtk', 'vtkmodules')]; "
             "assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_camera_fit_keeps_every_fold_state_in_view(patterns):
+    from cartonist.explorer.views import VIEW_ANGLE, VIEW_ASPECT, camera_fit
+
+    half = math.tan(math.radians(VIEW_ANGLE / 2))
+    for p in patterns:
+        pts = FoldMesh(p).envelope
+        cam = camera_fit(pts)
+        eye, focus = np.array(cam["position"]), np.array(cam["focalPoint"])
+        d = (focus - eye) / np.linalg.norm(focus - eye)
+        right = np.cross(d, [0, 0, 1.0])
+        right /= np.linalg.norm(right)
+        up = np.cross(right, d)
+        rel = pts - eye
+        depth = rel @ d
+        assert np.all(depth > 0)  # all in front of the camera
+        assert np.all(np.abs(rel @ up) <= half * depth + 1e-9)
+        assert np.all(np.abs(rel @ right) <= half * VIEW_ASPECT * depth + 1e-9)
+        used = np.maximum(np.abs(rel @ up) / (half * depth), np.abs(rel @ right) / (half * VIEW_ASPECT * depth))
+        assert used.max() > 0.8  # and not from far off: the outermost point is near the edge of the view
+

@@ -45,7 +45,7 @@ from ..design import MAX_FILE_BYTES, DesignError  # noqa: E402
 from .builder import SpaceBuild  # noqa: E402
 from .scatter import Scatter  # noqa: E402
 from .session import DesignView, Session, parse_dims, parse_number, parse_samples  # noqa: E402
-from .views import highlight_css  # noqa: E402
+from .views import VIEW_ASPECT, camera_fit, highlight_css  # noqa: E402
 
 #: fold animation speed, steps per second
 FOLD_SPEED = 1.6
@@ -790,15 +790,16 @@ class ExplorerApp:
         """Look at the carton from the front right, above, so that it stays in
         view all the way from flat to closed (a new page, a new space, a design
         that would not fit the last view)."""
-        lo, hi = self._current.mesh.envelope
-        self._fitted = (lo, hi)
-        self._fit(np.vstack([lo, hi]), 1.05)
+        pts = self._current.mesh.envelope
+        self._fitted = (pts.min(axis=0), pts.max(axis=0))
+        self._fit(pts, 1.0)
 
     def _refit_if_needed(self) -> None:
         """Refit when the current design's envelope leaves the fitted box, or is
         much smaller than it; similar designs (a slider drag) keep the view."""
-        lo, hi = self._current.mesh.envelope
-        fitted = getattr(self, "_fitted", None)
+        pts = self._current.mesh.envelope
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        fitted = self._fitted
         if fitted is None:
             return
         flo, fhi = fitted
@@ -812,14 +813,7 @@ class ExplorerApp:
         self._fit(self._current.mesh.points(self.fold_t), 1.0)
 
     def _fit(self, flat_points, factor: float) -> None:
-        pts = np.asarray(flat_points, float).reshape(-1, 3)
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
-        centre = (lo + hi) / 2
-        radius = max(float(np.linalg.norm(pts - centre, axis=1).max()), 1.0)
-        direction = np.array([0.55, -1.0, 0.8])
-        direction /= np.linalg.norm(direction)
-        dist = radius / math.sin(math.radians(15)) * factor  # vtk.js: a 30 degree view angle
-        cam = {"focalPoint": centre.tolist(), "position": (centre + direction * dist).tolist(), "viewUp": [0, 0, 1]}
+        cam = camera_fit(flat_points, VIEW_ASPECT, factor)
         try:
             self.view.set_camera(cam)
         except Exception:  # noqa: BLE001 - no client yet

@@ -279,13 +279,14 @@ class FoldMesh:
         return np.round(p, 2).ravel().tolist()
 
     @cached_property
-    def envelope(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(lo, hi)`` corners of a box that holds the carton at every fold time:
-        the states at every half step (a panel turning 90 degrees reaches
+    def envelope(self) -> np.ndarray:
+        """Vertex positions (K, 3) of the carton at every half step: together
+        they hold it at every fold time (a panel turning 90 degrees reaches
         farthest out part-way, so the step ends alone are not enough)."""
         ts = np.arange(0.0, self.n_steps + 0.25, 0.5)
         pts = np.vstack([np.asarray(self.points(float(t))).reshape(-1, 3) for t in ts])
-        return pts.min(axis=0), pts.max(axis=0)
+        pts.flags.writeable = False
+        return pts
 
     def step_at(self, t: float) -> int:
         """Index of the step under way at time ``t`` (the next one at a step boundary)."""
@@ -322,3 +323,32 @@ class FoldMesh:
             return f"closed · {n} of {n} steps"
         k = int(round(t)) - 1 if abs(t - round(t)) < 1e-9 else self.step_at(t)
         return f"step {k + 1} of {n}: {self.sequence.steps[k].label}"
+
+
+#: width over height the camera fit assumes for the 3D view (its card is wider than tall)
+VIEW_ASPECT = 1.25
+#: vtk.js's default vertical view angle (degrees)
+VIEW_ANGLE = 30.0
+
+
+def camera_fit(points, aspect: float = VIEW_ASPECT, factor: float = 1.0) -> dict:
+    """A vtk.js camera looking from the front right, above, with every point in view.
+
+    Each point's offset across and up the view, against the half view angle,
+    and how far it stands out towards the camera set how far back the camera
+    must stand; 8% more leaves a margin.
+    """
+    pts = np.asarray(points, float).reshape(-1, 3)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre = (lo + hi) / 2
+    direction = np.array([0.55, -1.0, 0.8])
+    direction /= np.linalg.norm(direction)
+    right = np.cross(direction, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, direction)
+    rel = pts - centre
+    half = math.tan(math.radians(VIEW_ANGLE / 2))
+    need = np.maximum(np.abs(rel @ up) / half, np.abs(rel @ right) / (half * aspect)) + rel @ direction
+    dist = max(float(need.max()) * 1.08 * factor, 1.0)
+    return {"focalPoint": centre.tolist(), "position": (centre + direction * dist).tolist(), "viewUp": [0, 0, 1]}
+
