@@ -38,8 +38,10 @@ TRUNK_RGB = (226, 196, 150)  # kraft board, 3D
 OVERLAP_RGB = (172, 172, 172)
 ACTIVE_RGB = (76, 175, 80)
 
-#: stacking gap between flaps on one face in the 3D view, times the largest box dimension
-LAYER_GAP = 2.5e-3
+#: stacking gap between flaps on one face in the 3D view, times the largest box dimension;
+#: vtk.js draws edges a few depth units towards the camera so that they show on their
+#: own faces, and a flap much closer behind a face than that showed its edges through it
+LAYER_GAP = 8e-3
 
 MARGIN = 4.0  # mm around the pattern in the SVG
 
