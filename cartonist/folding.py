@@ -264,6 +264,48 @@ class FoldSequence:
                 layer[i] = ref - j  # outward = negative
         return tuple(layer)
 
+    @cached_property
+    def stack_depths(self) -> tuple[int, ...]:
+        """How many boards each panel lies out from (negative) or in from (positive)
+        its face's reference level, counting only the panels that lie between and
+        overlap it: :attr:`layers` in order, with no empty levels.
+
+        Two glue tabs on different edges of the bottom both lie one board out,
+        each flat on the bottom, where :attr:`layers` gives them 1 and 2. Board
+        thickness (STEP solids, the 3D view) is laid out by these depths.
+        """
+        from .geometry.occ import common_area, face_from_outline
+
+        pat = self.pattern
+        layers = self.layers
+        depth = [0] * len(pat.panels)
+        min_area = pat.tol * pat.dims.largest
+        by_face: dict[str, list[int]] = {}
+        for i, p in enumerate(pat.panels):
+            by_face.setdefault(p.face, []).append(i)
+        for face, members in by_face.items():
+            if not pat.solid.has(face):
+                continue
+            origin, u, w, _ = pat.solid.frame(face)
+            shapes: dict[int, object] = {}
+
+            def shape(i: int):
+                if i not in shapes:
+                    pts = _apply(pat.motions[i], pat.panel_outline(i, 8)) - origin
+                    xy = np.column_stack([pts @ u, pts @ w])
+                    if np.sum(xy[:, 0] * np.roll(xy[:, 1], -1) - np.roll(xy[:, 0], -1) * xy[:, 1]) < 0:
+                        xy = xy[::-1]  # seen from the other side of the face: counter-clockwise again
+                    shapes[i] = face_from_outline(xy, [0.0] * len(xy))
+                return shapes[i]
+
+            for sign in (-1, 1):
+                placed: list[int] = []
+                for i in sorted((i for i in members if layers[i] * sign > 0), key=lambda i: abs(layers[i])):
+                    below = [abs(depth[j]) for j in placed if common_area(shape(i), shape(j)) > min_area]
+                    depth[i] = sign * (1 + max(below, default=0))
+                    placed.append(i)
+        return tuple(depth)
+
 
 def misplaced_panels(seq: FoldSequence) -> list[str]:
     """Panels that end on the wrong side of their face (e.g. a tuck outside its wall)."""

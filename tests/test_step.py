@@ -107,7 +107,7 @@ def test_thickness_makes_stacked_solids_inside_each_panel(mixed):
     for i, q in enumerate(mixed.panels):
         leaf = leaves[q.name]
         assert isinstance(leaf, Solid) and leaf.volume == pytest.approx(mixed.panel_area(i) * th, rel=1e-6)
-        L = seq.layers[i]
+        L = seq.stack_depths[i]
         flat = mixed.panel_points(i)
         want = []
         for z in (-L * th, -(L + 1) * th):  # printed side L layers in, board below it
@@ -121,13 +121,50 @@ def test_thickness_makes_stacked_solids_inside_each_panel(mixed):
     for i in range(len(mixed.panels)):
         n = mixed.motions[i][:3, 2]
         k = int(np.argmax(np.abs(n)))
-        out = max(0, -seq.layers[i]) * th
+        out = max(0, -seq.stack_depths[i]) * th
         if n[k] < 0:
             want_lo[k] = min(want_lo[k], -out)
         else:
             want_hi[k] = max(want_hi[k], dims[k] + out)
     assert min(seq.layers) < 0 and np.any(want_lo < 0) | np.any(want_hi > dims)
     assert np.allclose(lo, want_lo, atol=1e-6) and np.allclose(hi, want_hi, atol=1e-6)
+
+
+@pytest.mark.parametrize("seed", [3, 5, 7])
+def test_stacked_boards_touch_and_never_interpenetrate_on_a_face(seed):
+    """Each flap lies on the board below it (no air gap) and no two boards on a face share volume."""
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
+
+    from cartonist.geometry.occ import common_area, face_from_outline
+
+    pattern = synthesize((120, 80, 50), seed=seed)
+    seq = folding_sequence(pattern)
+    th = 0.5
+    leaves = parts(assembly(pattern, thickness=th))
+    depth = seq.stack_depths
+    assert [np.sign(d) for d in depth] == [np.sign(v) for v in seq.layers]  # same side as the layers
+    assert all(abs(d) <= abs(v) for d, v in zip(depth, seq.layers))
+
+    def flat_on_face(i):
+        origin, u, w, _ = pattern.solid.frame(pattern.panels[i].face)
+        pts = apply(pattern.motions[i], pattern.panel_outline(i, 8)) - origin
+        xy = np.column_stack([pts @ u, pts @ w])
+        if np.sum(xy[:, 0] * np.roll(xy[:, 1], -1) - np.roll(xy[:, 0], -1) * xy[:, 1]) < 0:
+            xy = xy[::-1]
+        return face_from_outline(xy, [0.0] * len(xy))
+
+    names = [q.name for q in pattern.panels]
+    for i, q in enumerate(pattern.panels):
+        same = [j for j, r in enumerate(pattern.panels) if r.face == q.face and j != i]
+        d = depth[i]
+        if abs(d) >= 2:  # something one board closer to the face lies under it
+            closer = [j for j in same if depth[j] == d - np.sign(d)]
+            assert any(common_area(flat_on_face(i), flat_on_face(j)) > 1.0 for j in closer), q.name
+        for j in same:
+            if j > i:
+                a, b = (leaves[names[k]].located(leaves[names[k]].global_location) for k in (i, j))
+                v = Solid(BRepAlgoAPI_Common(a.wrapped, b.wrapped).Shape()).volume
+                assert v < 1e-3, (q.name, names[j], v)
 
 
 def test_fold_times_and_thickness_are_validated(lock7):
@@ -183,10 +220,10 @@ def test_thickness_and_fold_at_in_the_files(tmp_path, lock7):
     assert len(leaves) == len(lock7.panels) and all(isinstance(x, Solid) for x in leaves.values())
     lo, hi = _bbox(root)
     dims = np.array(lock7.dims.as_tuple())
-    top_out = max(0, -min(seq.layers[i] for i, q in enumerate(lock7.panels) if q.face == "top")) * th
+    top_out = max(0, -min(seq.stack_depths[i] for i, q in enumerate(lock7.panels) if q.face == "top")) * th
     assert top_out > 0  # the 123-lock stacks its flaps outside the top
     assert np.allclose(hi, dims + (0, 0, top_out), atol=1e-6)
-    assert np.all(lo <= 1e-6) and np.all(lo >= -th * (1 - min(seq.layers)) - 1e-6)
+    assert np.all(lo <= 1e-6) and np.all(lo >= -th * (1 - min(seq.stack_depths)) - 1e-6)
     flat_root, _ = _read(out / "flat.step")
     lo, hi = _bbox(flat_root)
     assert lo[2] == pytest.approx(-th, abs=1e-6) and hi[2] == pytest.approx(0, abs=1e-6)  # one sheet

@@ -257,7 +257,7 @@ class FoldMesh:
         self.polys = polys
         self.lines = lines
         self.tri_owner = np.array(tri_owner, dtype=int)
-        layers = np.array(self.sequence.layers, float)
+        layers = np.array(self.sequence.stack_depths, float)
         self._shift = -layers[self.owner] * LAYER_GAP * pattern.dims.largest
         self.frame = _table_frame(pattern)
 

@@ -18,10 +18,10 @@ the node's local x axis, and the world pose of every part equals
 :meth:`~cartonist.folding.FoldSequence.state_at`.
 
 With ``thickness > 0`` each panel is a thin solid on the *inside* of its
-printed side; a panel on stacking layer ``L`` (:attr:`FoldSequence.layers`)
-has its printed side ``L * thickness`` further in (outwards for negative
-layers), so flaps stacked on one face lie on each other without
-interpenetrating. (Where two faces meet at a box edge, their boards still
+printed side; a panel at stacking depth ``D`` (:attr:`FoldSequence.stack_depths`)
+has its printed side ``D * thickness`` further in (outwards for negative
+depths), so flaps stacked on one face lie on each other without
+interpenetrating or leaving air between them. (Where two faces meet at a box edge, their boards still
 share the corner strip, as zero-offset thickening does.)
 """
 

@@ -145,14 +145,15 @@ class HingeTree:
 
 
 def layer_offsets(seq: FoldSequence, pitch: float, stack: bool = True) -> np.ndarray:
-    """Per panel, the local z of its printed side: ``-layer * pitch`` (0 unstacked).
+    """Per panel, the local z of its printed side: ``-depth * pitch`` (0 unstacked),
+    with the depths of :attr:`FoldSequence.stack_depths`.
 
-    The inside of the carton is local -z, so a panel on layer ``L > 0`` sits
-    ``L * pitch`` further in and one on ``L < 0`` further out.
+    The inside of the carton is local -z, so a panel at depth ``D > 0`` sits
+    ``D * pitch`` further in and one at ``D < 0`` further out.
     """
     if not stack or pitch == 0:
         return np.zeros(len(seq.pattern.panels))
-    return -np.asarray(seq.layers, float) * pitch
+    return -np.asarray(seq.stack_depths, float) * pitch
 
 
 #: the thickest board accepted, as a fraction of the box's smallest dimension
