@@ -464,6 +464,10 @@ def test_malformed_upload_shows_an_error(page, name, content, message):
     # the page still works
     p.click("#btn-random")
     page.wait_design_change(shown)
+    # and a reload starts without the old error
+    p.reload()
+    p.wait_for_selector("#pattern2d svg", timeout=30000)
+    p.wait_for_selector("#alert-error", state="detached", timeout=10000)
 
 
 def test_click_in_the_scatter_moves_the_target_and_selects_designs(page):

@@ -478,6 +478,9 @@ class ExplorerApp:
                 pass
 
     def _on_client(self, **_) -> None:
+        # a new page (or a reload) starts without the last page's error banner
+        with self.state:
+            self._put(error="")
         asyncio.ensure_future(self._fit_later())
 
     async def _fit_later(self) -> None:
