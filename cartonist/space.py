@@ -587,7 +587,7 @@ class DesignSpace:
                 _same_config(old, meta, path, "a space")
                 if old["n"] > n:
                     raise ValueError(f"{path} already holds a space of {old['n']} samples; n = {n} would drop "
-                                     f"{old['n'] - n} of them: overwrite it to build a smaller one")
+                                     f"{old['n'] - n} of them: overwrite it (--overwrite, overwrite=True) to build a smaller one")
                 if old["n"] == n and old["metric_threshold"] == metric_threshold \
                         and old["geometry_threshold"] == geometry_threshold:
                     return cls(old, rows)  # already complete

@@ -12,6 +12,7 @@ from PIL import Image
 
 from cartonist import synthesize
 from cartonist.exchange import render
+from cartonist.exchange.svg import MARGIN
 from cartonist.exchange.layers import load_layers
 from cartonist.outline import arc_midpoint
 
@@ -179,3 +180,39 @@ def test_rsvg_renders_a_true_size_picture(tmp_path, seed):
     x0, y0, x1, y1 = pattern.bounds
     assert (xs.max() - xs.min()) / px == pytest.approx(x1 - x0, abs=0.5)
     assert (ys.max() - ys.min()) / px == pytest.approx(y1 - y0, abs=0.5)
+
+
+
+@pytest.mark.parametrize("dims, seed", [((300, 40, 40), 0), ((15, 15, 200), 0), ((120, 80, 50), 7), ((120, 80, 50), 5)])
+def test_labels_sit_inside_their_panels(dims, seed):
+    """Each label's box (0.5 em per letter, cap height 0.7 em, centred) lies inside its panel,
+    and the SVG puts its baseline so that the letters centre on the label's point."""
+    from cartonist.exchange.lines import MIN_LABEL, fitted_labels, label_positions
+
+    pattern = synthesize(dims, seed=seed)
+    where = {(round(cx, 9), round(cy, 9)): i for i, (_, cx, cy) in enumerate(label_positions(pattern))}
+    size = max(2.0, min(8.0, pattern.dims.largest / 25))  # the SVG's label size
+    labels = fitted_labels(pattern, size, MIN_LABEL)
+    assert labels
+    for text, cx, cy, fs in labels:
+        i = where[(round(cx, 9), round(cy, 9))]
+        poly = pattern.panel_outline(i, 16)
+        hw, hh = 0.25 * fs * len(text), 0.35 * fs
+        for corner in ((cx - hw, cy - hh), (cx + hw, cy - hh), (cx - hw, cy + hh), (cx + hw, cy + hh)):
+            assert _inside(poly, corner), (text, pattern.panels[i].name, fs)
+    root = ET.fromstring(render("svg", pattern))
+    x0, _, _, y1 = pattern.bounds
+    texts = [t for t in root.iter("{http://www.w3.org/2000/svg}text")]
+    assert len(texts) == len(labels)
+    for t, (text, cx, cy, fs) in zip(texts, labels):
+        assert t.text == text and float(t.get("y")) == pytest.approx(y1 - cy + MARGIN + 0.35 * fs, abs=1e-3)
+
+
+def _inside(poly, p) -> bool:
+    x, y = p
+    n, hit = len(poly), False
+    for k in range(n):
+        (x1, y1), (x2, y2) = poly[k], poly[(k + 1) % n]
+        if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
+            hit = not hit
+    return hit

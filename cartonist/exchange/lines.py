@@ -149,14 +149,18 @@ def fitted_labels(pattern: Pattern, size: float, smallest: float) -> list[tuple[
     """``(text, cx, cy, font size)`` of every panel label that fits its panel.
 
     A label is drawn at ``size`` (mm) or smaller, so that it stays inside its
-    panel's extent (about 0.6 em per character across, one line high); a
-    label that would come out smaller than ``smallest`` is left out.
+    panel: about 0.6 em per character across the panel's mean width (its area
+    over its height: a tapered tab is narrower than its bounding box where
+    the label sits), and one line in its mean height; a label that would come
+    out smaller than ``smallest`` is left out.
     """
     out = []
     for i, (text, cx, cy) in enumerate(label_positions(pattern)):
         pts = pattern.panel_outline(i, 4)
         pw, ph = float(np.ptp(pts[:, 0])), float(np.ptp(pts[:, 1]))
-        fs = min(size, 0.8 * ph, 1.7 * pw / max(len(text), 1))
+        a = pattern.panel_area(i)
+        mean_w, mean_h = min(pw, a / max(ph, 1e-9)), min(ph, a / max(pw, 1e-9))
+        fs = min(size, 0.7 * mean_h, 1.5 * mean_w / max(len(text), 1))
         if fs >= smallest:
             out.append((text, cx, cy, fs))
     return out

@@ -102,7 +102,8 @@ def svg_text(pattern: Pattern, labels: bool = True, layers: LayerMap | str | Non
                    f'font-family="sans-serif" font-size="{_fmt(size)}" text-anchor="middle">')
         for text, cx, cy, fs in fitted_labels(pattern, size, MIN_LABEL):  # each inside its panel
             attr = f' font-size="{_fmt(fs)}"' if fs < size else ""
-            out.append(f'<text x="{_fmt(cx - x0 + MARGIN)}" y="{_fmt(y1 - cy + MARGIN)}"{attr}>{escape(text)}</text>')
+            y = y1 - cy + MARGIN + 0.35 * fs  # the baseline, so that the letters centre on the panel
+            out.append(f'<text x="{_fmt(cx - x0 + MARGIN)}" y="{_fmt(y)}"{attr}>{escape(text)}</text>')
         out.append("</g>")
     out.append("</svg>")
     return "\n".join(out) + "\n"
