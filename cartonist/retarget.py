@@ -587,8 +587,9 @@ def retarget(design: Design, target) -> RetargetedDesign:
             return _retarget_onto(design, target, solid, gone, anchor)
         except RetargetError as e:
             errors.append(str(e))
-    raise RetargetError(errors[0] if len(errors) == 1 else " / ".join(
-        f"strips on {a}: {e}" for a, e in zip(anchors, errors)))
+    if len(set(errors)) == 1:  # the same reason whichever wall holds the strips
+        raise RetargetError(errors[0])
+    raise RetargetError(" / ".join(f"strips on {a}: {e}" for a, e in zip(anchors, errors)))
 
 
 def _retarget_onto(design: Design, target: Target, solid: Solid, gone: set[str], anchor) -> "RetargetedDesign":

@@ -515,7 +515,8 @@ def test_browser_input_is_validated(page, server):
     t = page.state("targets")
     assert set(t) == {"efficiency", "ease", "stability", "panels"}
     assert all(isinstance(v, (int, float)) and 0 <= v <= 1 for v in t.values())
-    p.evaluate("() => window.trame.state.set('weights', {efficiency: -5, ease: 1e9})")
+    # every key given: the answer must not depend on what an earlier page left behind
+    p.evaluate("() => window.trame.state.set('weights', {efficiency: -5, ease: 1e9, stability: 1, panels: 1})")
     p.wait_for_function("() => JSON.stringify(window.trame.state.get('weights')) === "
                         "JSON.stringify({efficiency: 0, ease: 100, stability: 1, panels: 1})")
     p.evaluate("() => window.trame.state.set('weights', {efficiency: 1, ease: 1, stability: 1, panels: 1})")

@@ -296,3 +296,10 @@ def test_readme_retarget_commands_run_as_written(tmp_path, monkeypatch, capsys):
         assert main(argv[1:]) == 0, (argv, capsys.readouterr().err)
     for folder in ("frustum", "slant", "step", "round", "gusset", "tray"):
         assert audit(build_pattern(Design.from_json((tmp_path / folder / "design.json").read_text()))).ok
+
+
+def test_one_reason_for_both_strip_walls_is_said_once():
+    d = synthesize((120, 80, 50), seed=0).design
+    with pytest.raises(RetargetError) as e:
+        retarget(d, Target(round_corner=("front", "right", 20, 4)))
+    assert "strips on" not in str(e.value) and str(e.value).count("zigzag_tab on corner_3/bottom") == 1
