@@ -74,23 +74,32 @@ def prepare_dir(p: Path) -> None:
         raise UsageError(f"cannot create output folder {p}: {e.strerror or e}") from None
 
 
-def write_outputs(pattern, out: Path, formats, **options) -> list[Path]:
-    """Render design.json and every format first, then write each atomically."""
-    from .atomic import write_bytes
-    from .exchange import default_filename, render
+def write_files(payload) -> None:
+    """Put every ``path -> bytes`` in place together (all or none), or UsageError."""
+    from .exchange import write_many
 
-    payload = {"design.json": pattern.design.to_json().encode("utf-8")}
+    try:
+        write_many(payload)
+    except OSError as e:
+        where = f" {e.filename}" if getattr(e, "filename", None) else ""
+        raise UsageError(f"cannot write{where}: {e.strerror or e}; nothing was written") from None
+
+
+def write_outputs(pattern, out: Path, formats, options=None, extra=None) -> list[Path]:
+    """Render design.json, every format (each with the renderer ``options`` it
+    takes) and the ``extra`` ``name -> bytes`` files first, then write them all
+    into ``out`` together."""
+    from .exchange import default_filename, options_for, render
+
+    options = options or {}
+    payload = {out / "design.json": pattern.design.to_json().encode("utf-8")}
     for fmt in formats:
-        payload[default_filename(fmt)] = render(fmt, pattern, **options.get(fmt, {}))
+        payload[out / default_filename(fmt)] = render(fmt, pattern, **options_for(fmt, options))
+    for name, data in (extra or {}).items():
+        payload[out / name] = data
     prepare_dir(out)
-    written = []
-    for name, data in payload.items():
-        try:
-            write_bytes(out / name, data)
-        except OSError as e:
-            raise UsageError(f"cannot write {out / name}: {e.strerror or e}") from None
-        written.append(out / name)
-    return written
+    write_files(payload)
+    return list(payload)
 
 
 def summary(pattern) -> str:

@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..cli import EXIT_OK, UsageError
+from ..cli import EXIT_OK, UsageError, write_files
 from .space import non_negative_arg
 
 
@@ -96,7 +96,7 @@ def output_path(text: str, flag: str) -> Path:
 
 def run(args) -> int:
     from ..design import load_design
-    from ..exchange import FORMATS, options_for, render, suffix_problem, write_many
+    from ..exchange import FORMATS, options_for, render, suffix_problem
     from ..pattern import build_pattern
 
     targets: dict[str, Path] = {}
@@ -123,11 +123,7 @@ def run(args) -> int:
     pattern = build_pattern(load_design(args.design))
     opts = render_options(args, pattern, targets)
     payload = {path: render(fmt, pattern, **options_for(fmt, opts)) for fmt, path in targets.items()}
-    try:
-        write_many(payload)
-    except OSError as e:
-        where = f" {e.filename}" if getattr(e, "filename", None) else ""
-        raise UsageError(f"cannot write{where}: {e.strerror or e}; nothing was written") from None
+    write_files(payload)
     print("wrote " + ", ".join(str(p) for p in payload))
     return EXIT_OK
 

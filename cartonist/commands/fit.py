@@ -22,13 +22,10 @@ import argparse
 import json
 import math
 
-from ..cli import EXIT_OK, UsageError, formats_arg, out_dir, prepare_dir, seed_arg, summary
+from ..cli import EXIT_OK, UsageError, formats_arg, out_dir, seed_arg, summary, write_outputs
 from .export import add_render_options, add_step_options
-from .space import (metric_spec_arg, non_negative_arg, pairs_arg, register_metrics, samples_arg, space_file_arg,
-                    target_arg, unit_arg)
-
-#: metrics with their own flag (as for ``pick``)
-FLAGS = ("efficiency", "ease", "stability", "weakest")
+from .pick import add_target_options
+from .space import metric_spec_arg, register_metrics, samples_arg, space_file_arg
 
 
 def clearance_arg(text: str) -> float:
@@ -56,32 +53,22 @@ def product_arg(text: str) -> str:
 
 
 def run(args) -> int:
-    from ..exchange import FORMATS, default_filename, options_for, render, write_many
+    from ..exchange import FORMATS, default_filename
     from ..fit import fit_product
     from .export import render_options
+    from .pick import check_weights, gather_targets
 
     out = out_dir(args.output)
     formats = args.formats or FORMATS
     if args.with_product and "step" not in formats:
         raise UsageError("--with-product puts the product in folded.step: add step to --formats")
-    target: dict[str, float] = {}
-    for name in FLAGS:
-        v = getattr(args, name)
-        if v is not None:
-            target[name] = v
-    for name, v in args.target:
-        if name in target:
-            raise UsageError(f"target {name} given twice")
-        target[name] = v
+    target = gather_targets(args)
     if not target and (args.space is not None or args.weights is not None or args.samples is not None):
         raise UsageError("--space, --samples and --weights pick a design by targets: give --efficiency X, "
                          "--ease X, --stability X or --target NAME=X")
     if args.space is not None and args.samples is not None:
         raise UsageError("give --space FILE or --samples N, not both")
-    if args.weights is not None:
-        extra = [n for n in args.weights if n not in target]
-        if extra:
-            raise UsageError(f"--weights: {', '.join(extra)} has no target")
+    check_weights(args.weights, target)
 
     register_metrics(args.metric)
     fit = fit_product(args.product, args.clearance, oriented=args.oriented, seed=args.seed,
@@ -89,26 +76,18 @@ def run(args) -> int:
                       samples=args.samples or 200, workers=None)
     pattern = fit.pattern
     opts = render_options(args, pattern, formats)
-    payload = {out / "design.json": pattern.design.to_json().encode("utf-8")}
-    for fmt in formats:
-        name = default_filename(fmt)
-        if fmt == "step" and args.with_product:
-            payload[out / name] = fit.step_bytes(opts["fold_at"], thickness=opts["thickness"])
-        else:
-            payload[out / name] = render(fmt, pattern, **options_for(fmt, opts))
+    extra = {}
+    if args.with_product:  # folded.step with the product placed inside, instead of the carton alone
+        extra[default_filename("step")] = fit.step_bytes(opts["fold_at"], thickness=opts["thickness"])
     info = {**fit.to_dict(), "product": str(args.product), "with_product": bool(args.with_product)}
-    payload[out / "fit.json"] = (json.dumps(info, indent=2) + "\n").encode("utf-8")
-    prepare_dir(out)
-    try:
-        write_many(payload)
-    except OSError as e:
-        where = f" {e.filename}" if getattr(e, "filename", None) else ""
-        raise UsageError(f"cannot write{where}: {e.strerror or e}; nothing was written") from None
+    extra["fit.json"] = (json.dumps(info, indent=2) + "\n").encode("utf-8")
+    rendered = [f for f in formats if not (f == "step" and args.with_product)]
+    written = write_outputs(pattern, out, rendered, opts, extra)
     ext = " x ".join(f"{v:.2f}" for v in fit.box.extent)
     kind = "minimal oriented box" if fit.box.oriented else "axis-aligned box"
     print(f"product {args.product}: {ext} mm ({kind}); inside box {fit.dims} mm with {fit.clearance:g} mm clearance")
     print(summary(pattern))
-    print("  wrote " + ", ".join(str(p) for p in payload))
+    print("  wrote " + ", ".join(str(p) for p in written))
     return EXIT_OK
 
 
@@ -129,14 +108,7 @@ def register(sub) -> None:
     add_render_options(p)
     add_step_options(p)
     g = p.add_argument_group("picking by properties (instead of one synthesized design)")
-    g.add_argument("--efficiency", type=unit_arg, default=None, metavar="X", help="material efficiency target")
-    g.add_argument("--ease", type=unit_arg, default=None, metavar="X", help="folding ease target")
-    g.add_argument("--stability", type=unit_arg, default=None, metavar="X", help="stability target")
-    g.add_argument("--weakest", type=unit_arg, default=None, metavar="X", help="weakest-mechanism stability target")
-    g.add_argument("--target", action="append", type=target_arg, default=[], metavar="NAME=X",
-                   help="target of any registered metric (repeatable)")
-    g.add_argument("--weights", type=pairs_arg(non_negative_arg, "--weights"), default=None, metavar="NAME=W,...",
-                   help="weights of the targeted metrics (default 1 each)")
+    add_target_options(g, "registered")
     g.add_argument("--space", type=space_file_arg, default=None, metavar="FILE",
                    help="pick from this .ctn space (built for exactly the fitted inside box)")
     g.add_argument("--samples", type=samples_arg, default=None, metavar="N",

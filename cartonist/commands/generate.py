@@ -7,7 +7,7 @@ from .export import add_render_options, add_step_options
 
 
 def run(args) -> int:
-    from ..exchange import FORMATS, options_for
+    from ..exchange import FORMATS
     from ..synthesis import synthesize
     from .export import render_options
 
@@ -15,7 +15,7 @@ def run(args) -> int:
     pattern = synthesize(args.dims, seed=args.seed)
     formats = args.formats or FORMATS
     opts = render_options(args, pattern, formats)  # checked before anything is written
-    written = write_outputs(pattern, out, formats, **{f: options_for(f, opts) for f in formats})
+    written = write_outputs(pattern, out, formats, opts)
     print(summary(pattern))
     print("  wrote " + ", ".join(str(p) for p in written))
     return EXIT_OK

@@ -24,21 +24,45 @@ from .space import (REFINE_THRESHOLD, metric_spec_arg, non_negative_arg, pairs_a
 FLAGS = ("efficiency", "ease", "stability", "weakest")
 
 
-def run(args) -> int:
-    from ..exchange import FORMATS, options_for
-    from ..space import DesignSpace
-    from .export import render_options
-
-    out = out_dir(args.output)
-    target: dict[str, float] = {}
-    for name in FLAGS:
-        v = getattr(args, name)
-        if v is not None:
-            target[name] = v
+def gather_targets(args) -> dict[str, float]:
+    """The targets of ``--efficiency`` ... ``--weakest`` and every ``--target NAME=X``."""
+    target = {name: getattr(args, name) for name in FLAGS if getattr(args, name) is not None}
     for name, v in args.target:
         if name in target:
             raise UsageError(f"target {name} given twice")
         target[name] = v
+    return target
+
+
+def check_weights(weights, target) -> None:
+    """``--weights`` only for targeted metrics."""
+    if weights is not None:
+        extra = [n for n in weights if n not in target]
+        if extra:
+            raise UsageError(f"--weights: {', '.join(extra)} has no target")
+
+
+def add_target_options(group, what: str) -> None:
+    """The target flags, shared with ``fit``; ``what`` says where the metrics come from."""
+    group.add_argument("--efficiency", type=unit_arg, default=None, metavar="X", help="material efficiency target")
+    group.add_argument("--ease", type=unit_arg, default=None, metavar="X", help="folding ease target")
+    group.add_argument("--stability", type=unit_arg, default=None, metavar="X",
+                       help="stability (overlap area) target")
+    group.add_argument("--weakest", type=unit_arg, default=None, metavar="X",
+                       help="weakest-mechanism stability target")
+    group.add_argument("--target", action="append", type=target_arg, default=[], metavar="NAME=X",
+                       help=f"target of any metric {what} (repeatable)")
+    group.add_argument("--weights", type=pairs_arg(non_negative_arg, "--weights"), default=None,
+                       metavar="NAME=W,...", help="weights of the targeted metrics (default 1 each)")
+
+
+def run(args) -> int:
+    from ..exchange import FORMATS
+    from ..space import DesignSpace
+    from .export import render_options
+
+    out = out_dir(args.output)
+    target = gather_targets(args)
     if not target:
         raise UsageError("give at least one target: --efficiency X, --ease X, --stability X or --target NAME=X")
     register_metrics(args.metric)
@@ -46,17 +70,15 @@ def run(args) -> int:
     unknown = [n for n in target if n not in space.metric_names]
     if unknown:
         raise UsageError(f"{args.space} has no metric {', '.join(unknown)}; it has {', '.join(space.metric_names)}")
+    check_weights(args.weights, target)
     if args.weights is not None:
-        extra = [n for n in args.weights if n not in target]
-        if extra:
-            raise UsageError(f"--weights: {', '.join(extra)} has no target")
         if not any(w > 0 for w in args.weights.values()):
             raise UsageError("--weights: at least one weight must be positive")
     match = space.query(target, args.weights, k=1, refine=args.refine, threshold=args.refine_threshold)[0]
     pattern = match.pattern
     formats = args.formats or FORMATS
     opts = render_options(args, pattern, formats)
-    written = write_outputs(pattern, out, formats, **{f: options_for(f, opts) for f in formats})
+    written = write_outputs(pattern, out, formats, opts)
     if args.json:
         print(json.dumps(match.to_dict(), indent=2))
         return EXIT_OK
@@ -77,15 +99,7 @@ def register(sub) -> None:
                        description="Find the design of a .ctn space nearest the target properties (normalized to "
                                    "[0, 1], 1 = best) and write its files like generate.")
     p.add_argument("space", type=space_file_arg, help="a .ctn file from `cartonist space`")
-    p.add_argument("--efficiency", type=unit_arg, default=None, metavar="X", help="material efficiency target")
-    p.add_argument("--ease", type=unit_arg, default=None, metavar="X", help="folding ease target")
-    p.add_argument("--stability", type=unit_arg, default=None, metavar="X", help="stability (overlap area) target")
-    p.add_argument("--weakest", type=unit_arg, default=None, metavar="X",
-                   help="weakest-mechanism stability target (if the space has it)")
-    p.add_argument("--target", action="append", type=target_arg, default=[], metavar="NAME=X",
-                   help="target of any metric of the space (repeatable)")
-    p.add_argument("--weights", type=pairs_arg(non_negative_arg, "--weights"), default=None, metavar="NAME=W,...",
-                   help="weights of the targeted metrics (default 1 each)")
+    add_target_options(p, "of the space")
     p.add_argument("--refine", action="store_true",
                    help="optimize the nearest topologies' parameters when the nearest design is far")
     p.add_argument("--refine-threshold", type=non_negative_arg, default=REFINE_THRESHOLD, metavar="D",

@@ -72,7 +72,7 @@ def _faces(text: str) -> tuple[str, ...]:
 
 def run(args) -> int:
     from ..design import load_design
-    from ..exchange import FORMATS, options_for
+    from ..exchange import FORMATS
     from ..pattern import build_pattern
     from ..retarget import Target, retarget
     from .export import render_options
@@ -91,7 +91,7 @@ def run(args) -> int:
     pattern = build_pattern(result)
     formats = args.formats or FORMATS
     opts = render_options(args, pattern, formats)
-    written = write_outputs(pattern, out, formats, **{f: options_for(f, opts) for f in formats})
+    written = write_outputs(pattern, out, formats, opts)
     print(summary(pattern))
     print(f"  retargeted: {target.describe()}; {len(pattern.panels)} panels; audit passes")
     print("  wrote " + ", ".join(str(p) for p in written))
