@@ -34,6 +34,11 @@ class AuditReport:
     def failed(self) -> tuple[Check, ...]:
         return tuple(c for c in self.checks if not c.ok)
 
+    @property
+    def failure_summary(self) -> str:
+        """The failed checks on one line: ``name (detail); ...``."""
+        return "; ".join(f"{c.name} ({c.detail})" for c in self.failed)
+
     def __str__(self) -> str:
         return "\n".join(f"{'PASS' if c.ok else 'FAIL'}  {c.name}" + (f": {c.detail}" if c.detail else "") for c in self.checks)
 

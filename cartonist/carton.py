@@ -397,13 +397,16 @@ class Carton:
     @property
     def mechanisms(self) -> tuple[CartonMechanism, ...]:
         """Every mechanism with its name, site, parameters and ranges."""
-        out = []
-        for i, m in enumerate(self.design.mechanisms):
-            mech = self.design.bind(m)
-            ranges = {k: (float(lo), float(hi)) for k, (lo, hi) in mech.ranges().items()}
-            out.append(CartonMechanism(i, _mech_name(m), m.type, m.face, m.edge, type(mech).opening,
-                                       MappingProxyType(dict(m.params)), MappingProxyType(ranges)))
-        return tuple(out)
+        out = self._memo.get("mechanisms")
+        if out is None:
+            rows = []
+            for i, m in enumerate(self.design.mechanisms):
+                mech = self.design.bind(m)
+                ranges = {k: (float(lo), float(hi)) for k, (lo, hi) in mech.ranges().items()}
+                rows.append(CartonMechanism(i, _mech_name(m), m.type, m.face, m.edge, type(mech).opening,
+                                            MappingProxyType(dict(m.params)), MappingProxyType(ranges)))
+            out = self._memo["mechanisms"] = tuple(rows)
+        return out
 
     def mechanism(self, key: int | str) -> CartonMechanism:
         """A mechanism by index, by name (``glue_tab_left_front``), or by type when
@@ -489,7 +492,7 @@ class Carton:
         report = audit(pattern)
         if not report.ok:
             raise ValueError(f"{m.name}: the changed carton fails the audit: "
-                             + "; ".join(f"{c.name} ({c.detail})" for c in report.failed))
+                             + report.failure_summary)
         return Carton.from_pattern(pattern)
 
     def with_seed(self, seed: int) -> "Carton":

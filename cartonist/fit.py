@@ -585,12 +585,6 @@ def _pick(dims: Dims, target: Mapping[str, float], weights: Mapping[str, float] 
 
 def fit_step_bytes(fit: FitResult, t: float | str | None = None, *, thickness: float = 0.0) -> bytes:
     """``folded.step`` with the product: root ``fit`` holding ``carton`` and ``product``."""
-    import io
+    from .exchange.step import export_root
 
-    from build123d import Unit, export_step
-
-    from .exchange.step import TIMESTAMP, canonical
-
-    buf = io.BytesIO()
-    export_step(fit.assembly(t, thickness=thickness), buf, unit=Unit.MM, timestamp=TIMESTAMP)
-    return canonical(buf.getvalue())
+    return export_root(fit.assembly(t, thickness=thickness))

@@ -23,8 +23,7 @@ def frozen(a) -> np.ndarray:
     a = np.asarray(a)
     if not a.flags.writeable and isinstance(a.base, bytes):
         return a
-    c = np.ascontiguousarray(a)
-    return np.frombuffer(c.tobytes(), dtype=c.dtype).reshape(c.shape)
+    return np.frombuffer(a.tobytes(), dtype=a.dtype).reshape(a.shape)  # tobytes() writes C order
 
 
 def frozen_tree(value):

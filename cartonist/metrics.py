@@ -63,7 +63,7 @@ from .box import face_size
 from .pattern import Pattern, as_pattern
 
 #: step kinds of the folding sequence, the keys of the folding-ease weights
-FOLD_KINDS: tuple[str, ...] = ("trunk", "glue_tab", "tuck_and_tongue", "lock_123")
+FOLD_KINDS: tuple[str, ...] = ("trunk", "glue_tab", "tuck_and_tongue", "lock_123", "corner_gusset")
 
 #: the paper's three properties, the default axes of a design space
 DEFAULT_METRICS: tuple[str, ...] = ("efficiency", "ease", "stability")

@@ -652,7 +652,7 @@ def _retarget_onto(design: Design, target: Target, solid: Solid, gone: set[str],
     report = audit(pattern)
     if not report.ok:
         raise RetargetError("the retargeted pattern fails its audit: "
-                            + "; ".join(f"{c.name} ({c.detail})" for c in report.failed))
+                            + report.failure_summary)
     return current
 
 

@@ -303,3 +303,12 @@ def test_one_reason_for_both_strip_walls_is_said_once():
     with pytest.raises(RetargetError) as e:
         retarget(d, Target(round_corner=("front", "right", 20, 4)))
     assert "strips on" not in str(e.value) and str(e.value).count("zigzag_tab on corner_3/bottom") == 1
+
+
+def test_a_gusset_carton_has_metrics():
+    from cartonist.metrics import evaluate, folding_ease_by_kind
+
+    pattern = build_pattern(_gusset_design())
+    assert folding_ease_by_kind(pattern)["corner_gusset"] < 0  # its own folding-ease weight
+    values = evaluate(pattern)
+    assert all(math.isfinite(v) for v in values.values())

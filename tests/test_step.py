@@ -305,3 +305,13 @@ def test_fold_at_or_thickness_without_a_step_file_is_a_usage_error(tmp_path, cap
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "STEP" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["design.json"]
+
+
+def test_thickness_for_the_flat_step_alone(tmp_path, lock7):
+    out = tmp_path / "flat"
+    assert main(["generate", "120x80x50", "--seed", "7", "-o", str(out), "--formats", "step-flat",
+                 "--thickness", "0.5"]) == 0
+    lo, hi = _bbox(_read(out / "flat.step")[0])
+    assert lo[2] == pytest.approx(-0.5, abs=1e-6)
+    assert main(["generate", "120x80x50", "--seed", "7", "-o", str(tmp_path / "x"), "--formats", "step-flat",
+                 "--fold-at", "1"]) == 2  # the flat sheet has no fold time

@@ -70,11 +70,16 @@ def render_options(args, pattern=None, formats=()) -> dict:
     """The renderer options of ``args``; with ``pattern``, the STEP ones too,
     checked against it (a fold time past its last step, a board too thick)
     before anything is written. ``--fold-at`` or ``--thickness`` without
-    ``step`` among ``formats`` is a usage error: they would change nothing."""
-    opts = {"layers": getattr(args, "layers", None), "paper": getattr(args, "paper", None)}
-    fold_at, thickness = getattr(args, "fold_at", None), getattr(args, "thickness", 0.0)
-    if (fold_at is not None or thickness) and "step" not in formats:
-        raise UsageError("--fold-at and --thickness shape the STEP file, which is not among the outputs")
+    a STEP file among ``formats`` (a format whose renderer takes them) is a
+    usage error: they would change nothing."""
+    from ..exchange import accepts
+
+    opts = {"layers": args.layers, "paper": args.paper}
+    fold_at, thickness = args.fold_at, args.thickness
+    if fold_at is not None and not any(accepts(f, "fold_at") for f in formats):
+        raise UsageError("--fold-at shapes the folded STEP file, which is not among the outputs")
+    if thickness and not any(accepts(f, "thickness") for f in formats):
+        raise UsageError("--thickness shapes the STEP files, none of which is among the outputs")
     if pattern is not None:
         from ..exchange.step import step_options
 

@@ -26,7 +26,8 @@ from ..pattern import Pattern
 TIMESTAMP = "2000-01-01T00:00:00"
 
 
-def _export(root) -> bytes:
+def export_root(root) -> bytes:
+    """A reproducible STEP file (mm, fixed time stamp, canonical entity order) of an assembly."""
     from build123d import Unit, export_step
 
     buf = io.BytesIO()
@@ -158,14 +159,14 @@ def step_bytes(pattern: Pattern, fold_at=None, thickness: float = 0.0) -> bytes:
     """``folded.step``: the carton closed, or at fold time ``fold_at`` (0 = flat)."""
     from ..geometry.assembly import assembly
 
-    return _export(assembly(pattern, fold_at, thickness=thickness))
+    return export_root(assembly(pattern, fold_at, thickness=thickness))
 
 
 def flat_step_bytes(pattern: Pattern, thickness: float = 0.0) -> bytes:
     """``flat.step``: the flat pattern, in z = 0 with the printed side up."""
     from ..geometry.assembly import assembly
 
-    return _export(assembly(pattern, "flat", thickness=thickness, stack=False, frame="flat"))
+    return export_root(assembly(pattern, "flat", thickness=thickness, stack=False, frame="flat"))
 
 
 def step_options(pattern: Pattern, fold_at=None, thickness: float = 0.0) -> dict:
