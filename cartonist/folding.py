@@ -274,7 +274,8 @@ class FoldSequence:
         each flat on the bottom, where :attr:`layers` gives them 1 and 2. Board
         thickness (STEP solids, the 3D view) is laid out by these depths.
         """
-        from .geometry.occ import common_area, face_from_outline
+        from .geometry.occ import overlapping_pairs
+        from .outline import outline_area
 
         pat = self.pattern
         layers = self.layers
@@ -287,23 +288,19 @@ class FoldSequence:
             if not pat.solid.has(face):
                 continue
             origin, u, w, _ = pat.solid.frame(face)
-            shapes: dict[int, object] = {}
-
-            def shape(i: int):
-                if i not in shapes:
-                    pts = _apply(pat.motions[i], pat.panel_outline(i, 8)) - origin
-                    xy = np.column_stack([pts @ u, pts @ w])
-                    if np.sum(xy[:, 0] * np.roll(xy[:, 1], -1) - np.roll(xy[:, 0], -1) * xy[:, 1]) < 0:
-                        xy = xy[::-1]  # seen from the other side of the face: counter-clockwise again
-                    shapes[i] = face_from_outline(xy, [0.0] * len(xy))
-                return shapes[i]
-
+            outlines = {}
+            for i in members:  # each panel in its face's plane, counter-clockwise
+                pts = _apply(pat.motions[i], pat.panel_outline(i, 8)) - origin
+                xy = np.column_stack([pts @ u, pts @ w])
+                zero = np.zeros(len(xy))
+                outlines[i] = (xy if outline_area(xy, zero) >= 0 else xy[::-1], zero)
             for sign in (-1, 1):
-                placed: list[int] = []
-                for i in sorted((i for i in members if layers[i] * sign > 0), key=lambda i: abs(layers[i])):
-                    below = [abs(depth[j]) for j in placed if common_area(shape(i), shape(j)) > min_area]
+                stack = sorted((i for i in members if layers[i] * sign > 0), key=lambda i: abs(layers[i]))
+                pairs = [(stack[a], stack[b]) for b in range(len(stack)) for a in range(b)]
+                over = {(i, j) for i, j, _ in overlapping_pairs(outlines, pairs, min_area)}
+                for b, i in enumerate(stack):  # each on the deepest board beneath it that it overlaps
+                    below = [abs(depth[j]) for j in stack[:b] if (j, i) in over]
                     depth[i] = sign * (1 + max(below, default=0))
-                    placed.append(i)
         return tuple(depth)
 
 

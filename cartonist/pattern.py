@@ -18,18 +18,10 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
-from .box import Dims, face_corners
+from .box import Dims
 from .design import Design, DesignError
 from .frozen import frozen
 from .outline import outline_area, sample_outline
-
-_ROT = [np.array(m, dtype=float) for m in ([[1, 0], [0, 1]], [[0, -1], [1, 0]], [[-1, 0], [0, -1]], [[0, 1], [-1, 0]])]
-
-
-def rot(q: int) -> np.ndarray:
-    """Exact rotation by ``q`` quarter turns."""
-    return _ROT[q % 4]
-
 
 @dataclass(frozen=True)
 class Panel:
@@ -87,7 +79,7 @@ class Pattern:
         """The target the carton closes onto (the box for cuboid designs)."""
         return self.design.solid
 
-    @property
+    @cached_property
     def tol(self) -> float:
         return 1e-6 * self.solid.size
 
@@ -514,7 +506,3 @@ def _frame_motion(solid, face: str, corner0_flat: np.ndarray) -> np.ndarray:
     m[:3, 3] = origin - u * corner0_flat[0] - v * corner0_flat[1]
     return m
 
-
-def face_rectangle(face: str, dims: Dims) -> np.ndarray:
-    """Closed-state corners of a box face (re-exported for audits)."""
-    return face_corners(face, dims)

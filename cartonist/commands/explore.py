@@ -88,7 +88,7 @@ def run(args) -> int:
             space = DesignSpace.load(path)
         except ValueError as e:
             raise UsageError(str(e)) from None
-        samples = getattr(space, "n_samples", len(space))
+        samples = space.n_samples
     else:
         from ..metrics import DEFAULT_METRICS
 
@@ -96,13 +96,9 @@ def run(args) -> int:
             list(DEFAULT_METRICS) + [n for n in custom if n not in DEFAULT_METRICS]
         samples = args.samples or DEFAULT_SAMPLES
         print(f"Sampling {samples} designs for a {dims} mm box…", file=sys.stderr, flush=True)
-        try:
-            space = DesignSpace.build(dims, n=samples, seed=args.seed, workers=args.workers, path=save,
-                                      progress=not args.no_progress, metrics=names, ease_weights=weights or None,
-                                      overwrite=args.overwrite)
-        except KeyboardInterrupt:
-            print("cartonist: interrupted", file=sys.stderr)
-            return 130
+        space = DesignSpace.build(dims, n=samples, seed=args.seed, workers=args.workers, path=save,
+                                  progress=not args.no_progress, metrics=names, ease_weights=weights or None,
+                                  overwrite=args.overwrite)  # Ctrl-C: cli.main says so and exits 130
     print(space.summary(), file=sys.stderr, flush=True)
 
     from ..explorer import ExplorerApp

@@ -12,7 +12,7 @@ import csv
 import json
 import sys
 
-from ..cli import EXIT_OK, quiet_stdout
+from ..cli import EXIT_OK
 from .space import space_file_arg
 
 
@@ -22,15 +22,12 @@ def run(args) -> int:
     space = DesignSpace.load(args.space)
     names = space.metric_names
     w = csv.writer(sys.stdout, lineterminator="\n")
-    try:
-        w.writerow(["id", "seed", "net", "mechanisms", *names, *(f"{n}_norm" for n in names)])
-        raw, norm = space.raw.tolist(), space.normalized.tolist()
-        for i in range(len(space)):
-            d = json.loads(space.design_json(i))  # checksummed on load
-            w.writerow([i, d["seed"], d["net"], ";".join(m["type"] for m in d["mechanisms"]), *raw[i], *norm[i]])
-        sys.stdout.flush()
-    except BrokenPipeError:  # `cartonist table x.ctn | head`
-        quiet_stdout()
+    w.writerow(["id", "seed", "net", "mechanisms", *names, *(f"{n}_norm" for n in names)])
+    raw, norm = space.raw.tolist(), space.normalized.tolist()
+    for i in range(len(space)):
+        d = json.loads(space.design_json(i))  # checksummed on load
+        w.writerow([i, d["seed"], d["net"], ";".join(m["type"] for m in d["mechanisms"]), *raw[i], *norm[i]])
+    sys.stdout.flush()  # a closed pipe (`| head`) shows here, and cli.main ends quietly
     return EXIT_OK
 
 

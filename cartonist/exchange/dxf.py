@@ -69,15 +69,14 @@ def dxf_document(pattern: Pattern, layers: LayerMap | str | None = None):
     x0, y0, x1, y1 = pattern.bounds
     # ezdxf copies the model space's extents and limits into the header on
     # writing ($EXTMIN/$EXTMAX, read by "zoom extents" in CAD and CAM tools),
-    # but skips an extent that is the zero vector, as a pattern's corner at
-    # the origin is: the header is set here and that copy is turned off
+    # but skips both extents when one is the zero vector, as a pattern's corner
+    # at the origin is: the header gets them directly as well
     msp.dxf.extmin = (x0, y0, 0)
     msp.dxf.extmax = (x1, y1, 0)
     msp.dxf.limmin = (math.floor(x0), math.floor(y0))
     msp.dxf.limmax = (math.ceil(x1), math.ceil(y1))
     doc.header["$EXTMIN"] = (x0, y0, 0)
     doc.header["$EXTMAX"] = (x1, y1, 0)
-    doc.update_extents = lambda: None  # type: ignore[method-assign]
     return doc
 
 

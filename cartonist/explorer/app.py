@@ -142,6 +142,7 @@ class ExplorerApp:
         self._recent: OrderedDict[str, DesignView] = OrderedDict()
         self._rev = 0
         self._build: SpaceBuild | None = None
+        self._current: DesignView | None = None
         self._keep = None  # a loaded design to show again once a rebuild for its size is done
         self._fitted = None  # the (lo, hi) box the 3D camera was last fitted to
         self._build_task: asyncio.Task | None = None
@@ -527,7 +528,7 @@ class ExplorerApp:
 
     def _show(self, view: DesignView, fold: float | None = None) -> None:
         """Make ``view`` the current design and push everything the page shows of it."""
-        old = getattr(self, "_current", None)
+        old = self._current
         self._current = view
         self.session.current = view
         mesh = view.mesh
@@ -651,8 +652,7 @@ class ExplorerApp:
 
     def _clear_notice(self) -> None:
         """The notice is about a loaded design: it goes when another is shown."""
-        self._put(notice="")
-        self._put(notice_dims=None)
+        self._put(notice="", notice_dims=None)
 
     def on_plot_click(self, k=None, fx=None, fy=None, *_) -> None:
         if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k < len(self.scatter.pairs):
@@ -920,14 +920,7 @@ class ExplorerApp:
             return
         self._put(error="")
         sp = self.session.space
-        metrics = tuple(self.session.names)
-        try:
-            from ..metrics import get_metric
-
-            for m in metrics:
-                get_metric(m)
-        except ValueError:
-            metrics = tuple(m for m in metrics if _registered(m)) or ("efficiency", "ease", "stability")
+        metrics = tuple(m for m in self.session.names if _registered(m)) or ("efficiency", "ease", "stability")
         self._build = SpaceBuild(dims, n, self.seed, metrics, getattr(sp, "ease_weights", None), self.workers,
                                  self._tmp)
         self.samples = n
@@ -970,7 +963,7 @@ class ExplorerApp:
             self.session = Session(space, target=target, weights=weights)
             self.scatter = self._make_scatter(space)
             self._space_changed(reset_view=False)
-            keep, self._keep = getattr(self, "_keep", None), None
+            keep, self._keep = self._keep, None
             view = self.session.current
             if keep is not None and keep[0].dims == space.dims:
                 view = self.session.load(*keep)

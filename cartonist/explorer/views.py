@@ -24,7 +24,7 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from ..exchange.lines import crease_paths, cut_paths, fitted_labels, label_positions
+from ..exchange.lines import crease_paths, cut_paths, fitted_labels
 from ..folding import FoldSequence, folding_sequence
 from ..pattern import Pattern, rotation_taking
 
@@ -96,7 +96,6 @@ def pattern_svg(pattern: Pattern, *, labels: bool = True, ident: str = "") -> st
     stroke = size / 450
     dash = f"{_f(size / 90)},{_f(size / 150)}"
     v = pattern.vertices
-    placed = label_positions(pattern)
     parts = [
         f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {_f(w)} {_f(h)}" width="100%" height="100%" '
         f'preserveAspectRatio="xMidYMid meet" role="img" data-design="{escape(ident)}" class="cx-pattern">',
@@ -107,7 +106,7 @@ def pattern_svg(pattern: Pattern, *, labels: bool = True, ident: str = "") -> st
         pts = [tuple(v[k]) for k in p.vertices]
         fill = OVERLAP_FILL if is_overlap(p) else TRUNK_FILL
         parts.append(f'<path class="cx-p cx-p-{i}" data-role="{escape(p.role)}" fill="{fill}" '
-                     f'd="{_path(pts, p.bulges, True, tx)}"><title>{escape(placed[i][0])}</title></path>')
+                     f'd="{_path(pts, p.bulges, True, tx)}"><title>{escape(p.role.replace("_", " "))}</title></path>')
     parts.append("</g>")
     parts.append(f'<g fill="none" stroke="{CREASE_STROKE}" stroke-width="{_f(stroke)}" stroke-dasharray="{dash}" '
                  f'class="cx-creases">')
@@ -274,11 +273,15 @@ class FoldMesh:
             return 0.0
         return min(max(t, 0.0), float(self.n_steps))
 
+    def _positions(self, motions: np.ndarray) -> np.ndarray:
+        """Vertex positions (K, 3) for the panels' ``motions`` (P, 4, 4), rounded to 0.01 mm."""
+        m = (self.frame @ motions)[self.owner]  # (K, 4, 4)
+        p = np.einsum("kij,kj->ki", m[:, :3, :2], self.flat) + m[:, :3, 3] + m[:, :3, 2] * self._shift[:, None]
+        return np.round(p, 2)
+
     def points(self, t: float) -> list[float]:
         """Vertex positions at fold time ``t`` (clamped to [0, n_steps]), rounded to 0.01 mm."""
-        m = (self.frame @ self.sequence.state_at(self.clamp(t)))[self.owner]  # (K, 4, 4)
-        p = np.einsum("kij,kj->ki", m[:, :3, :2], self.flat) + m[:, :3, 3] + m[:, :3, 2] * self._shift[:, None]
-        return np.round(p, 2).ravel().tolist()
+        return self._positions(self.sequence.state_at(self.clamp(t))).ravel().tolist()
 
     @cached_property
     def envelope(self) -> np.ndarray:
@@ -286,7 +289,7 @@ class FoldMesh:
         they hold it at every fold time (a panel turning 90 degrees reaches
         farthest out part-way, so the step ends alone are not enough)."""
         ts = np.arange(0.0, self.n_steps + 0.25, 0.5)
-        pts = np.vstack([np.asarray(self.points(float(t))).reshape(-1, 3) for t in ts])
+        pts = np.vstack([self._positions(m) for m in self.sequence.motions_at(ts)])
         pts.flags.writeable = False
         return pts
 
