@@ -226,8 +226,10 @@ class Session:
                  weights: Mapping[str, float] | None = None, rng: random.Random | None = None) -> None:
         self.space = space
         self.names = tuple(space.metric_names)
-        infos = {m.name: m for m in getattr(space, "metrics", ())}
-        self.meta = [metric_meta(n, getattr(infos.get(n), "description", "")) for n in self.names]
+        # fixed for a space: looked up once, not on every query
+        self._infos = {m.name: m for m in getattr(space, "metrics", ())}
+        self._ranges = dict(getattr(space, "ranges", {}))
+        self.meta = [metric_meta(n, getattr(self._infos.get(n), "description", "")) for n in self.names]
         self.target = {n: 0.5 for n in self.names}
         self.weights = {n: 1.0 for n in self.names}
         if target:
@@ -314,16 +316,14 @@ class Session:
         if norm_fn is not None and all(math.isfinite(raw[n]) for n in self.names):
             return {k: float(v) for k, v in norm_fn(raw).items()}
         out = {}
-        ranges = getattr(self.space, "ranges", {})
-        infos = {m.name: m for m in getattr(self.space, "metrics", ())}
         for n in self.names:
-            lo, hi = ranges.get(n, (0.0, 1.0))
+            lo, hi = self._ranges.get(n, (0.0, 1.0))
             v = raw[n]
             if not math.isfinite(v):
                 out[n] = float("nan")
                 continue
             x = (v - lo) / (hi - lo) if hi > lo else 0.5
-            out[n] = x if getattr(infos.get(n), "higher_is_better", True) else 1.0 - x
+            out[n] = x if getattr(self._infos.get(n), "higher_is_better", True) else 1.0 - x
         return out
 
     def random_design(self) -> DesignView:
@@ -364,8 +364,7 @@ class Session:
         cur = self.current
         same_box = cur.design.dims == self.dims
         out = []
-        lo_hi = getattr(self.space, "ranges", {})
-        infos = {m.name: m for m in getattr(self.space, "metrics", ())}
+        lo_hi, infos = self._ranges, self._infos
         for meta in self.meta:
             n = meta["name"]
             t = self.target[n]
