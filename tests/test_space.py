@@ -9,6 +9,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -22,6 +23,7 @@ from cartonist.mechanisms import fold_kinds
 from cartonist.space import file as sf
 from cartonist.space import space as S
 from cartonist.space.space import DesignSpace
+from cartonist.styles import STYLES, style_pattern
 
 DIMS = (120, 80, 50)
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -224,10 +226,12 @@ def built(tmp_path_factory):
 def test_build_evaluates_every_seed(built):
     sp, path = built
     assert path.is_file() and not path.with_name(path.name + ".partial").exists()
-    assert sp.n_samples == 60 and sp.n_failed == 0 and len(sp) + sp.n_rejected == 60
+    assert sp.n_samples == 60 and sp.n_failed == 0 and sp.n_accepted + sp.n_rejected == 60
+    assert len(sp) == sp.n_accepted + len(sp.standards) and sp.standards == tuple(STYLES)
     assert sp.metric_names == M.DEFAULT_METRICS
-    assert sp.seeds.tolist() == sorted(sp.seeds.tolist()) and set(sp.seeds.tolist()) <= set(range(100, 160))
-    for i in (0, len(sp) // 2, len(sp) - 1):
+    sampled = sp.seeds[:sp.n_accepted].tolist()
+    assert sampled == sorted(sampled) and set(sampled) <= set(range(100, 160))
+    for i in (0, sp.n_accepted // 2, sp.n_accepted - 1):
         p = synthesize(DIMS, seed=int(sp.seeds[i]))
         assert sp.design(i) == p.design and sp.design(i).seed == sp.seeds[i]
         assert sp.raw[i].tolist() == list(M.evaluate(p, M.DEFAULT_METRICS).values())
@@ -257,7 +261,7 @@ def test_save_load_round_trip(built, tmp_path):
     conn = sqlite3.connect(copy)
     assert conn.execute("PRAGMA application_id").fetchone()[0] == sf.APPLICATION_ID
     meta = {k: json.loads(v) for k, v in conn.execute("SELECT key, value FROM meta")}
-    assert meta["format"] == "cartonist-space" and meta["version"] == 2 and meta["complete"] is True
+    assert meta["format"] == "cartonist-space" and meta["version"] == 3 and meta["complete"] is True
     assert meta["board"] == {"name": "fbb", "caliper": 0.45, "grain": None}
     assert conn.execute("SELECT count(*) FROM samples").fetchone()[0] == 60
 
@@ -314,7 +318,8 @@ def test_registered_metrics_flow_through_the_space(tmp_path):
                                metrics=("efficiency", "panels", "weakest"), ease_weights={"glue_tab": 2.0})
         assert sp.metric_names == ("efficiency", "panels", "weakest")
         j = sp.metric_names.index("panels")
-        counts = [len(synthesize(DIMS, seed=int(s)).panels) for s in sp.seeds]
+        counts = [len(synthesize(DIMS, seed=int(s)).panels) for s in sp.seeds[:sp.n_accepted]]
+        counts += [len(style_pattern(name, DIMS).panels) for name in sp.standards]
         assert sp.raw[:, j].tolist() == counts
         assert not sp.metrics[j].higher_is_better
         fewest = int(np.argmin(counts))
@@ -333,16 +338,17 @@ def test_a_failing_metric_is_recorded_per_sample():
 
     def flaky(pattern):
         calls.append(1)
-        if pattern.design.seed % 2:
-            raise RuntimeError("odd seed")
+        if pattern.design.seed is None or pattern.design.seed % 2:
+            raise RuntimeError("odd seed" if pattern.design.seed is not None else "not a sample")
         return 1.0
 
     M.register_metric("flaky", flaky)
     try:
         sp = DesignSpace.build(DIMS, n=6, seed=0, workers=1, progress=False, metrics=("flaky",))
-        assert sp.n_failed == 3 and sorted(sp.seeds.tolist()) == [0, 2, 4]
+        assert sp.n_failed == 3 and sorted(sp.seeds.tolist()) == [0, 2, 4] and sp.standards == ()
         bad = [r for r in sp._rows if not r.ok]
-        assert all("odd seed" in r.error for r in bad)
+        assert all("odd seed" in r.error for r in bad if r.style is None) and len(bad) == 3 + len(STYLES)
+        assert all("RuntimeError: not a sample" in r.error for r in bad if r.style is not None)
         M.register_metric("flaky", lambda p: 1 / 0, replace=True)
         with pytest.raises(ValueError, match="no sample succeeded"):
             DesignSpace.build(DIMS, n=3, seed=0, workers=1, progress=False, metrics=("flaky",))
@@ -392,7 +398,7 @@ def test_other_files_raise_clear_errors(built, tmp_path):
     sqlite3.connect(other).execute("CREATE TABLE t(x)").connection.commit()
     with pytest.raises(ValueError, match="not a Cartonist space file"):
         DesignSpace.load(other)
-    for key, value, match in (("version", 3, "unsupported space file version 3"),
+    for key, value, match in (("version", 4, "unsupported space file version 4"),
                               ("board", {"caliper": -1}, "damaged space file \\(board: caliper must be"),
                               ("complete", False, "unfinished build"),
                               ("n", "many", "damaged"),
@@ -412,8 +418,7 @@ def test_other_files_raise_clear_errors(built, tmp_path):
     first = next(r for r in rows if r.accepted)
     d = json.loads(first.design)
     d["mechanisms"][0]["params"][next(iter(d["mechanisms"][0]["params"]))] = -5.0
-    rows = [sf.Row(r.seed, json.dumps(d) if r is first else r.design, r.topology, r.metrics, r.error, r.accepted)
-            for r in rows]
+    rows = [replace(r, design=json.dumps(d)) if r is first else r for r in rows]
     sf.write(p, {k: v for k, v in meta.items() if k not in ("checksum", "complete")}, rows)
     forged = DesignSpace.load(p)
     with pytest.raises(ValueError, match="design 0 of the space"):

@@ -13,6 +13,7 @@ import csv
 import io
 import json
 import sqlite3
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,9 @@ from cartonist.errors import CartonistError
 from cartonist.layout.build import build_pattern
 from cartonist.model.board import ZERO_BOARD, Board, board_named
 from cartonist.space import file as sf
+from cartonist.space import index as si
 from cartonist.space.space import DesignSpace
+from cartonist.styles import make_style
 
 DIMS = (120, 80, 50)
 GOLDEN_V1 = Path(__file__).parent / "golden" / "designs" / "120x80x50-seed7.json"
@@ -72,7 +75,7 @@ def test_a_caliper_overrides_and_another_board_is_other_options(heavy, tmp_path)
     copy = tmp_path / "copy.ctn"
     copy.write_bytes(path.read_bytes())
     other = DesignSpace.build(DIMS, n=8, seed=100, workers=1, path=copy, progress=False, board="zero", overwrite=True)
-    assert other.board.caliper == 0 and len(other) <= 8
+    assert other.board.caliper == 0 and other.n_accepted <= 8 and len(other.standards) == 5
 
 
 def test_every_design_records_its_assembly_class(heavy):
@@ -85,9 +88,10 @@ def test_every_design_records_its_assembly_class(heavy):
     # the class is in the file and in the index cached next to it
     conn = sqlite3.connect(path)
     stored = dict(conn.execute("SELECT seed, assembly FROM samples WHERE accepted = 1"))
+    stored.update((-1 - pos, kind) for pos, kind in conn.execute("SELECT position, assembly FROM standards"))
     conn.close()
     assert [stored[int(s)] for s in sp.seeds] == kinds
-    with np.load(sf.index_path(path), allow_pickle=False) as z:
+    with np.load(si.index_path(path), allow_pickle=False) as z:
         assert [sf.ASSEMBLY_KINDS[c] for c in z["assembly"]] == kinds
 
 
@@ -103,8 +107,12 @@ def test_query_by_assembly_is_the_nearest_of_that_class(heavy):
         assert [m.index for m in got] == [rows[j] for j in np.argsort(d, kind="stable")[:len(got)]]
         assert all(sp.assembly(m.index) == kind for m in got)
         assert got[0].distance == pytest.approx(float(d.min()))
+    # the samples are glued on a line or by hand; the auto-lock standard is the crash-lock design
+    assert [sp.standard(m.index) for m in sp.query(target, assembly="crash_lock")] == ["tuck_autolock"]
+    slim = DesignSpace.build((200, 20, 60), n=4, workers=1, progress=False)  # no auto-lock bottom fits it
+    assert "tuck_autolock" not in slim.standards and "rte" in slim.standards
     with pytest.raises(CartonistError, match="no design of this space is assembled 'crash_lock'"):
-        sp.query(target, assembly="crash_lock")
+        slim.query(target, assembly="crash_lock")
     with pytest.raises(CartonistError, match="assembly must be one of"):
         sp.query(target, assembly="glued")
     n_line = sum(1 for i in range(len(sp)) if sp.assembly(i) == "line")
@@ -209,7 +217,9 @@ def test_space_pick_and_table_with_boards_and_assembly(heavy, tmp_path, capsys):
     # bad values are one line, exit 2
     assert main(["pick", str(path), "--efficiency", "0.2", "--assembly", "glued", "-o", str(tmp_path / "x")]) == 2
     assert "invalid choice" in capsys.readouterr().err
-    assert main(["pick", str(path), "--efficiency", "0.2", "--assembly", "crash_lock",
+    slim = tmp_path / "slim.ctn"
+    DesignSpace.build((200, 20, 60), n=4, workers=1, progress=False, path=slim)  # no auto-lock bottom fits it
+    assert main(["pick", str(slim), "--efficiency", "0.2", "--assembly", "crash_lock",
                  "-o", str(tmp_path / "x")]) == 2
     assert "no design of this space is assembled 'crash_lock'" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
@@ -238,10 +248,17 @@ def test_fit_picks_from_a_space_and_makes_the_design_in_its_board(tmp_path):
     product = tmp_path / "p.stl"
     product.write_text(box_stl(116, 76, 46))  # 120 x 80 x 50 inside with 2 mm clearance
     zero = DesignSpace.build(DIMS, n=12, seed=5, workers=1, progress=False, board="zero")
-    target = {"efficiency": 0.9}
-    want = zero.query(target)[0].design
-    fit = fit_product(product, 2.0, target=target, space=zero)  # the fit's board: the default one
-    got = fit.pattern.design
-    assert got.board == board_named("fbb") and got.creases == want.creases and got.mechanisms == want.mechanisms
-    same = fit_product(product, 2.0, target=target, space=zero, board="zero")
-    assert same.pattern.design == want
+    fits = next(i for i in range(zero.n_accepted) if not replace(zero.design(i), board=board_named("fbb")).problems())
+    for row in (fits, zero.standard_rows["rte"]):  # a sampled design, and a standard style
+        target = dict(zip(zero.metric_names, zero.normalized[row].tolist()))  # exactly that design's place
+        want = zero.query(target)[0].design
+        assert want == zero.design(row)
+        fit = fit_product(product, 2.0, target=target, space=zero)  # the fit's board: the default one
+        got = fit.pattern.design
+        assert got.board == board_named("fbb") and got.creases == want.creases
+        if row == fits:  # the same design in the fit's board
+            assert got.mechanisms == want.mechanisms
+        else:  # the style made again for the board (its tuck clearances follow the caliper)
+            assert got == make_style("rte", DIMS, "fbb") and got.mechanisms != want.mechanisms
+        same = fit_product(product, 2.0, target=target, space=zero, board="zero")
+        assert same.pattern.design == want

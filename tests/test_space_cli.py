@@ -83,7 +83,7 @@ def test_pick_writes_audited_files_and_prints_target_vs_actual(space_file, tmp_p
     for fmt in FORMATS:
         assert (out / default_filename(fmt)).stat().st_size > 0
     d = load_design(out / "design.json")
-    assert d == m.design and d.seed == sp.seeds[m.index]
+    assert d == m.design and (d.seed == sp.seeds[m.index] if m.style is None else d.seed is None)
     assert audit(build_pattern(d)).ok
     r = run("audit", str(out / "design.json"))
     assert r.returncode == 0, r.stdout
@@ -94,7 +94,7 @@ def test_pick_json(space_file, tmp_path, capsys):
     assert main(["pick", str(space_file), "--ease", "0.9", "--target", "stability=0.1",
                  "--weights", "ease=2,stability=0.5", "--json", "--formats", "svg", "-o", str(out)]) == 0
     got = json.loads(capsys.readouterr().out)
-    assert set(got) == {"target", "distance", "properties", "design"}
+    assert set(got) == {"target", "distance", "standard", "properties", "design"}
     assert got["target"] == {"ease": 0.9, "stability": 0.1}
     sp = DesignSpace.load(space_file)
     m = sp.query({"ease": 0.9, "stability": 0.1}, {"ease": 2.0, "stability": 0.5})[0]
@@ -139,7 +139,9 @@ def test_table_prints_every_design(space_file, capsys):
     assert len(rows) == len(sp) + 1
     for i, row in enumerate(rows[1:]):
         d = sp.design(i)
-        assert row[:5] == [str(i), str(d.seed), str(d.net), ";".join(m.type for m in d.mechanisms), sp.assembly(i)]
+        seed = "" if d.seed is None else str(d.seed)
+        assert row[:5] == [str(i), seed, str(d.net), ";".join(m.type for m in d.mechanisms), sp.assembly(i)]
+        assert row[6] == (sp.standard(i) or "") and (seed == "") == (sp.standard(i) is not None)
         vals = np.array(row[first:], float)
         assert np.array_equal(vals[: len(names)], sp.raw[i]) and np.array_equal(vals[len(names):], sp.normalized[i])
 

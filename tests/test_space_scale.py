@@ -27,6 +27,7 @@ from cartonist.explorer.scatter import MAX_DRAWN, Scatter
 from cartonist.scale.acceptance import accept_grouped, close_pairs, group_geometry
 from cartonist.scale.executor import Executor
 from cartonist.space import file as sf
+from cartonist.space import index as si
 from cartonist.space.accept import accept_samples, geometry_vector, normalize
 from cartonist.space.space import DesignSpace
 from tests.test_scale_executor import ExternalCluster
@@ -100,7 +101,7 @@ def local(tmp_path_factory):
 def test_streamed_acceptance_matches_the_rule_on_a_real_space(local):
     _, path = local
     meta, rows = sf.read(path)
-    ok = [r for r in rows if r.ok]
+    ok = [r for r in rows if r.ok and r.style is None]  # the samples (the standards take no part)
     raw = np.array([json.loads(r.metrics) for r in ok])
     higher = np.array([m["higher_is_better"] for m in meta["metrics"]])
     pts = normalize(raw, raw.min(axis=0), raw.max(axis=0), higher)
@@ -127,9 +128,11 @@ def test_a_build_with_duplicates_stores_the_rule_s_decisions(local, tmp_path):
     conn.commit()
     conn.close()
     sp = DesignSpace.build(DIMS, n=60, seed=300, workers=1, path=out, progress=False)  # nothing left to sample
-    assert sp.n_samples == 60 and sp.n_rejected == 15 and len(sp) == 45
-    assert sp.seeds.tolist() == list(range(300, 340)) + list(range(355, 360))
+    assert sp.n_samples == 60 and sp.n_rejected == 15 and sp.n_accepted == 45 and len(sp) == 50
+    assert sp.seeds.tolist() == list(range(300, 340)) + list(range(355, 360)) + [-1, -2, -3, -4, -5]
     meta, stored = sf.read(out)
+    assert [r.style for r in stored[60:]] == list(sp.standards) and all(r.accepted for r in stored[60:])
+    stored = stored[:60]
     raw = np.array([json.loads(r.metrics) for r in stored])
     higher = np.array([m["higher_is_better"] for m in meta["metrics"]])
     pts = normalize(raw, raw.min(axis=0), raw.max(axis=0), higher)
@@ -140,10 +143,10 @@ def test_a_build_with_duplicates_stores_the_rule_s_decisions(local, tmp_path):
 
 def test_the_index_is_cached_next_to_the_file_and_used(local, monkeypatch):
     sp, path = local
-    cache = sf.index_path(path)
+    cache = si.index_path(path)
     assert cache.is_file() and cache.name == "s.ctn.index.npz"
     with np.load(cache, allow_pickle=False) as z:  # plain arrays only
-        assert sorted(z.files) == ["assembly", "codes", "counts", "key", "raw", "seeds"]
+        assert sorted(z.files) == ["assembly", "codes", "counts", "key", "raw", "seeds", "styles"]
         assert all(z[k].dtype != object for k in z.files)
 
     def no_scan(path):
@@ -162,17 +165,17 @@ def test_a_stale_or_damaged_index_is_rebuilt(local, tmp_path):
     _, path = local
     copy = tmp_path / "c.ctn"
     copy.write_bytes(path.read_bytes())
-    assert not sf.index_path(copy).exists()
+    assert not si.index_path(copy).exists()
     first = DesignSpace.load(copy)  # scanned, then cached
-    cache = sf.index_path(copy)
+    cache = si.index_path(copy)
     assert cache.is_file()
     meta = sf.read_meta(copy)
-    assert sf.load_index(copy, meta) is not None
+    assert si.load_index(copy, meta) is not None
     os.utime(copy, ns=(time.time_ns(), time.time_ns() + 10**9))  # the file changed: the cache is stale
-    assert sf.load_index(copy, meta) is None
+    assert si.load_index(copy, meta) is None
     assert np.array_equal(DesignSpace.load(copy).raw, first.raw)
     cache.write_bytes(b"PK\x03\x04 not a zip")
-    assert sf.load_index(copy, meta) is None
+    assert si.load_index(copy, meta) is None
     assert np.array_equal(DesignSpace.load(copy).raw, first.raw)
     # a tampered sample in an uncached file is still found by the scan
     conn = sqlite3.connect(copy)
@@ -189,7 +192,7 @@ def test_a_loaded_space_saves_an_exact_copy(local, tmp_path):
     out = tmp_path / "saved.ctn"
     DesignSpace.load(path).save(out)
     meta, rows = sf.read(out)
-    assert meta["checksum"] == sf.read_meta(path)["checksum"] and len(rows) == 40
+    assert meta["checksum"] == sf.read_meta(path)["checksum"] and len(rows) == 40 + len(sp.standards)
 
 
 def test_table_streams_the_designs(local, capsys):
@@ -276,7 +279,7 @@ def test_space_on_a_scheduler_survives_a_killed_worker_and_resumes(local, extern
     assert not psutil.pid_exists(killed[0]) or psutil.Process(killed[0]).status() == psutil.STATUS_ZOMBIE
     # nothing lost, nothing twice: the same 40 samples as the local build, byte for byte in content
     meta, rows = sf.read(out)
-    assert [r.seed for r in rows] == list(range(300, 340))
+    assert [r.seed for r in rows] == list(range(300, 340)) + [-1, -2, -3, -4, -5]
     assert meta["checksum"] == sf.read_meta(path)["checksum"]
     assert np.array_equal(built.raw, sp.raw)
     # resume on the cluster: an interrupted build continues where it was
@@ -291,7 +294,7 @@ def test_space_command_on_a_cluster(external, tmp_path, capsys):
     out = tmp_path / "cli.ctn"
     assert main(["space", "120x80x50", "-n", "12", "--seed", "300", "-o", str(out), "--scheduler", external.address,
                  "--no-progress"]) == 0
-    assert "12 samples" in capsys.readouterr().out and sf.index_path(out).is_file()
+    assert "12 samples" in capsys.readouterr().out and si.index_path(out).is_file()
     assert main(["space", "120x80x50", "-n", "12", "-o", str(out), "--processes", "2", "--scheduler",
                  external.address]) == 2
     assert "not allowed with argument" in capsys.readouterr().err

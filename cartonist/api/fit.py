@@ -483,11 +483,12 @@ def _pick(dims: Dims, target: Mapping[str, float], weights: Mapping[str, float] 
         space = DesignSpace.load(space)
     if any(abs(a - b) > 1e-6 for a, b in zip(space.dims.as_tuple(), dims.as_tuple())):
         raise CartonistError(f"the space is for a {space.dims} mm box, but the product needs {dims} mm inside")
-    pattern = space.query(dict(target), weights, k=1)[0].pattern
+    match = space.query(dict(target), weights, k=1)[0]
+    pattern = match.pattern
     if board is not None and pattern.design.board != board:  # a space of another board: the same design in this one
         from cartonist.layout.build import build_pattern
 
-        pattern = build_pattern(pattern.design.with_board(board))
+        pattern = build_pattern(space.design_in(match.index, board))
     return pattern
 
 

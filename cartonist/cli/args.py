@@ -150,6 +150,30 @@ def names_arg(text: str) -> list[str]:
     return names
 
 
+def openings_arg(text: str) -> tuple[str, ...]:
+    """Comma-separated opening mechanism types for synthesis to draw among (``--openings``)."""
+    from cartonist.mechanisms import opening_types
+
+    names = tuple(x.strip() for x in text.split(",") if x.strip())
+    if not names:
+        raise argparse.ArgumentTypeError("expected at least one opening mechanism type")
+    bad = [n for n in names if n not in opening_types()]
+    if bad:
+        raise argparse.ArgumentTypeError(f"not an opening mechanism: {', '.join(bad)}; expected any of "
+                                         f"{', '.join(opening_types())}")
+    if len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"opening types repeat: {text!r}")
+    return names
+
+
+def add_openings_option(parser) -> None:
+    """``--openings``: the opening mechanisms synthesis draws among."""
+    parser.add_argument("--openings", type=openings_arg, default=None, metavar="TYPE,...",
+                        help="opening mechanisms synthesis draws among (default: those registered for synthesis, "
+                             "tuck_and_tongue,lock_123; add crash_lock_bottom to let an auto-lock bottom in "
+                             "where it fits)")
+
+
 def pair_arg(text: str, value_type, what: str) -> tuple[str, float]:
     if text.count("=") != 1:
         raise argparse.ArgumentTypeError(f"{what} must be NAME=VALUE, got {text!r}")

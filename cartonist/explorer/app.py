@@ -100,17 +100,11 @@ class ExplorerApp(PlaybackMixin):
 
     # -- setup ------------------------------------------------------------------
     def _make_scatter(self, space) -> Scatter:
-        from cartonist.styles.compare import standard_points
+        from cartonist.styles.compare import space_standards
 
         labels = [f"{m['label']} {m['symbol']}".strip() for m in self.session.meta]
         names = self.session.names
-        from cartonist.errors import CartonistError
-
-        try:  # the standard styles for the space's box, marked by name
-            standards = [(n, [v[k] for k in names]) for n, v in
-                         standard_points(space.dims, space.board, names, space.ease_weights, space.normalize_raw)]
-        except CartonistError:  # a metric this process cannot evaluate (a custom one not registered)
-            standards = []
+        standards = space_standards(space, names)  # the standard styles for the space's box, marked by name
         return Scatter(space.normalized, names, labels, standards=standards)
 
     def _init_state(self) -> None:

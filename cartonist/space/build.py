@@ -46,6 +46,7 @@ from cartonist.exchange.atomic import exclusive_lock
 from cartonist.model.board import Board, as_board
 from cartonist.model.box import Dims
 from cartonist.space import file as sf
+from cartonist.space import index as si
 from cartonist.space.accept import (
     GEOMETRY_THRESHOLD,
     METRIC_THRESHOLD,
@@ -63,21 +64,23 @@ MAX_SAMPLES = 10_000_000
 #: seeds per task at most when ``chunk`` is not given
 MAX_CHUNK = 50
 
-#: a chunk of seeds as a task: (dims, seeds, metric names, ease weights, metric specs, board as a dict)
-SeedChunk = tuple[tuple[float, float, float], list[int], tuple[str, ...], dict[str, float],
-                  tuple[tuple[str, str | None, bool, bool], ...], dict[str, Any]]
+#: a chunk of seeds as a task: (dims, seeds or style names, metric names, ease weights, metric specs,
+#: board as a dict, opening types or None)
+SeedChunk = tuple[tuple[float, float, float], list[int | str], tuple[str, ...], dict[str, float],
+                  tuple[tuple[str, str | None, bool, bool], ...], dict[str, Any], tuple[str, ...] | None]
 
 
 # -- what the workers run ----------------------------------------------------------
 def evaluate_seed(dims: Dims, seed: int, names: Sequence[str], weights: Mapping[str, float],
-                  board: Board | None = None) -> tuple:
+                  board: Board | None = None, openings: Sequence[str] | None = None) -> tuple:
     """One sample as plain data: ``(seed, design JSON, topology, metrics JSON, error, 0, assembly class)``
-    (the fields of :class:`cartonist.space.file.Row`), synthesized in ``board`` (default: the default board)."""
+    (the fields of :class:`cartonist.space.file.Row`), synthesized in ``board`` (default: the default board)
+    with openings drawn among ``openings`` (default: those registered for synthesis)."""
     from cartonist.checks.assembly import assembly_class
     from cartonist.make.synthesis import SynthesisError, synthesize
 
     try:
-        pattern = synthesize(dims, seed=seed, board=board)
+        pattern = synthesize(dims, seed=seed, board=board, openings=openings)
     except SynthesisError as e:
         return (seed, None, None, None, f"synthesis: {e}", 0, None)
     try:
@@ -89,19 +92,52 @@ def evaluate_seed(dims: Dims, seed: int, names: Sequence[str], weights: Mapping[
     return (seed, json.dumps(d, separators=(",", ":")), topology_key(d), json.dumps(vals), None, 0, kind)
 
 
+def evaluate_style(dims: Dims, style: str, names: Sequence[str], weights: Mapping[str, float],
+                   board: Board | None = None) -> tuple:
+    """A standard style made for the box as plain data, like :func:`evaluate_seed`, with the
+    style's name in place of the seed (an error where the style does not fit the box)."""
+    from cartonist.checks.assembly import assembly_class
+    from cartonist.layout.build import build_pattern
+    from cartonist.styles import make_style
+
+    try:
+        pattern = build_pattern(make_style(style, dims, board))
+    except CartonistError as e:
+        return (style, None, None, None, f"style: {e}", 0, None)
+    try:
+        vals = [get_metric(n)(pattern, weights) for n in names]
+    except Exception as e:  # as for a sample
+        return (style, None, None, None, f"metric: {type(e).__name__}: {e}", 0, None)
+    d = pattern.design.to_dict()
+    return (style, json.dumps(d, separators=(",", ":")), topology_key(d), json.dumps(vals), None, 1,
+            assembly_class(pattern).kind)
+
+
+def as_row(result: tuple) -> sf.Row:
+    """A worker's result as a stored row: a standard style's (its name in place of the seed) or a sample's."""
+    if isinstance(result[0], str):
+        from cartonist.styles import STYLES
+
+        name, design, topology, metrics, error, accepted, kind = result
+        return sf.Row(sf.standard_seed(list(STYLES).index(name)), design, topology, metrics, error, accepted, kind, name)
+    return sf.Row(*result)
+
+
 def evaluate_chunk(task: SeedChunk) -> list[tuple]:
     """The samples of one chunk of seeds (a task; runs in a worker process or here).
+    A name in place of a seed is a standard style (:func:`evaluate_style`).
 
     Metrics the worker does not know yet (a Dask worker is not forked from
     this process) are registered from their import paths first.
     """
-    dims, seeds, names, weights, specs, board = task
+    dims, seeds, names, weights, specs, board, openings = task
     for name, path, higher, uses in specs:
         if path is not None and (not is_registered(name) or get_metric(name).path != path):
             register_metric(name, path, higher_is_better=higher, uses_weights=uses, replace=True)
     box = Dims(*dims)
     the_board = Board.from_dict(board)
-    return [evaluate_seed(box, s, names, weights, the_board) for s in seeds]
+    return [evaluate_style(box, s, names, weights, the_board) if isinstance(s, str)
+            else evaluate_seed(box, s, names, weights, the_board, openings) for s in seeds]
 
 
 class _Interrupted(KeyboardInterrupt):
@@ -117,12 +153,13 @@ def build_space(cls, dims, n: int = DEFAULT_SAMPLES, seed: int = 0, workers: int
                 progress: bool = True, *, metrics: Sequence[str] = DEFAULT_METRICS,
                 ease_weights: Mapping[str, float] | None = None, metric_threshold: float = METRIC_THRESHOLD,
                 geometry_threshold: float = GEOMETRY_THRESHOLD, chunk: int | None = None, overwrite: bool = False,
-                executor: Executor | None = None, board: Board | str | None = None, caliper: float | None = None):
+                executor: Executor | None = None, board: Board | str | None = None, caliper: float | None = None,
+                openings: Sequence[str] | None = None):
     """:meth:`cartonist.space.DesignSpace.build` (``cls`` is the class to return)."""
     if executor is not None and workers is not None:
         raise CartonistError("give workers or an executor, not both: the executor has its own workers")
     cfg = _config(dims, n, seed, executor.workers if executor is not None else workers, metrics, ease_weights,
-                  metric_threshold, geometry_threshold, chunk, as_board(board, caliper=caliper))
+                  metric_threshold, geometry_threshold, chunk, as_board(board, caliper=caliper), openings)
     meta = cfg["meta"]
     with ExitStack() as guard:
         partial = None
@@ -163,11 +200,11 @@ def build_space(cls, dims, n: int = DEFAULT_SAMPLES, seed: int = 0, workers: int
                 conn.commit()
         try:
             todo = _todo(conn, seed, n)
-            if len(todo):
-                _run(conn, cfg, todo, progress, already=n - len(todo), executor=executor)
+            styles = _styles_todo(conn)
+            if len(todo) or styles:
+                _run(conn, cfg, todo, styles, progress, already=n - len(todo), executor=executor)
             final, index = _finalize(conn, cfg)
-            rows = None if partial is not None else [sf.Row(*r) for r in conn.execute(
-                "SELECT seed, design, topology, metrics, error, accepted, assembly FROM samples ORDER BY seed")]
+            rows = None if partial is not None else list(sf.stored_rows(conn))
         except _NothingValid:
             conn.close()
             if partial is not None:  # every seed was tried and failed: nothing worth resuming
@@ -178,7 +215,7 @@ def build_space(cls, dims, n: int = DEFAULT_SAMPLES, seed: int = 0, workers: int
         if partial is None:
             return cls(final, rows)
         os.replace(partial, path)
-        sf.save_index(path, final, index)  # the first load needs no scan (a cache: failing to write it is fine)
+        si.save_index(path, final, index)  # the first load needs no scan (a cache: failing to write it is fine)
     return cls.load(path)
 
 
@@ -191,9 +228,17 @@ def _todo(conn: sqlite3.Connection, seed: int, n: int) -> np.ndarray:
     return np.flatnonzero(~have).astype(np.int64) + seed
 
 
+def _styles_todo(conn: sqlite3.Connection) -> list[str]:
+    """The standard styles not in the working file yet."""
+    from cartonist.styles import STYLES
+
+    have = {s for (s,) in conn.execute("SELECT style FROM standards")}
+    return [s for s in STYLES if s not in have]
+
+
 # -- build helpers -------------------------------------------------------------
 def _config(dims, n, seed, workers, metrics, ease_weights, metric_threshold, geometry_threshold, chunk,
-            board: Board) -> dict:
+            board: Board, openings: Sequence[str] | None = None) -> dict:
     if not isinstance(dims, Dims):
         try:
             dims = Dims(*dims)
@@ -217,6 +262,14 @@ def _config(dims, n, seed, workers, metrics, ease_weights, metric_threshold, geo
     for k, v in (("metric_threshold", metric_threshold), ("geometry_threshold", geometry_threshold)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
             raise CartonistError(f"{k} must be a finite number >= 0, got {v!r}")
+    if openings is not None:
+        from cartonist.mechanisms import opening_types
+
+        if isinstance(openings, str) or not isinstance(openings, Sequence) or not openings \
+                or not all(isinstance(t, str) and t in opening_types() for t in openings):
+            raise CartonistError(f"openings must be a non-empty sequence of opening mechanism types "
+                                 f"({', '.join(opening_types())}), got {openings!r}")
+        openings = list(dict.fromkeys(openings))
     if chunk is None:
         chunk = max(1, min(MAX_CHUNK, n // (8 * workers) or 1))
     if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
@@ -229,17 +282,22 @@ def _config(dims, n, seed, workers, metrics, ease_weights, metric_threshold, geo
                     for m in infos],
         "ease_weights": weights, "metric_threshold": float(metric_threshold),
         "geometry_threshold": float(geometry_threshold), "created_by": f"cartonist {__version__}",
-        "board": board.to_dict(),
+        "board": board.to_dict(), "openings": openings,
     }
     return {"meta": meta, "dims": dims, "workers": int(workers), "chunk": int(chunk), "infos": infos, "board": board}
 
 
+#: what a space file of an older version lacks
+_LACKS = {1: "no board, no assembly classes, no standard styles", 2: "no standard styles"}
+
+
 def _same_config(old: dict, new: dict, where, what: str) -> None:
     if old.get("version") != new["version"]:
+        lacks = _LACKS.get(old.get("version"), "another layout")  # type: ignore[arg-type]
         raise CartonistError(f"{where} is {what} of space file version {old.get('version')!r}, written by an older "
-                             f"Cartonist (no board, no assembly classes); this one writes version {new['version']}: "
+                             f"Cartonist ({lacks}); this one writes version {new['version']}: "
                              "overwrite it to build it again")
-    diffs = [k for k in ("dims", "seed", "metrics", "ease_weights", "board") if old.get(k) != new.get(k)]
+    diffs = [k for k in ("dims", "seed", "metrics", "ease_weights", "board", "openings") if old.get(k) != new.get(k)]
     if diffs:
         boards = ""
         if "board" in diffs:
@@ -289,32 +347,38 @@ def _metric_specs(infos, executor: Executor) -> tuple[tuple[str, str | None, boo
     return tuple(specs)
 
 
-def _run(conn, cfg: dict, todo: np.ndarray, progress: bool, already: int, executor: Executor | None) -> None:
-    """Evaluate the seeds in ``todo``, committing each finished chunk as it comes back."""
+def _run(conn, cfg: dict, todo: np.ndarray, styles: list[str], progress: bool, already: int,
+         executor: Executor | None) -> None:
+    """Evaluate the seeds in ``todo`` and the standard ``styles``, committing each finished chunk as it comes back."""
     from cartonist.scale.executor import Executor
 
     meta = cfg["meta"]
     dims, names, weights = cfg["dims"], tuple(m["name"] for m in meta["metrics"]), dict(meta["ease_weights"])
+    opens = None if meta["openings"] is None else tuple(meta["openings"])
     size = cfg["chunk"]
     local = executor is None or executor.backend in ("in-process", "processes")
     if local:
         # the first sample runs here: it imports and warms every cache (nets, OCC)
         # once, before local workers fork and inherit them (a cluster's workers
         # import their own, and this process then never loads the geometry kernel)
-        sf.add_rows(conn, [sf.Row(*evaluate_seed(dims, int(todo[0]), names, weights, cfg["board"]))])
-        already += 1
-        todo = todo[1:]
+        if len(todo):
+            sf.add_rows(conn, [sf.Row(*evaluate_seed(dims, int(todo[0]), names, weights, cfg["board"], opens))])
+            already += 1
+            todo = todo[1:]
         if not len(todo):
+            sf.add_rows(conn, [as_row(evaluate_style(dims, s, names, weights, cfg["board"])) for s in styles])
             return
-    n_chunks = -(-len(todo) // size)
+    n_chunks = -(-len(todo) // size) + len(styles)
     ex = executor if executor is not None else Executor(workers=max(1, min(cfg["workers"], n_chunks)))
     specs = _metric_specs(cfg["infos"], ex)
     box = dims.as_tuple()
     board = cfg["board"].to_dict()
 
     def tasks() -> Iterator[SeedChunk]:
+        for style in styles:  # one task each, first: a few designs and their metrics
+            yield (box, [style], names, weights, specs, board, opens)
         for a in range(0, len(todo), size):
-            yield (box, todo[a:a + size].tolist(), names, weights, specs, board)
+            yield (box, todo[a:a + size].tolist(), names, weights, specs, board, opens)
 
     main = threading.current_thread() is threading.main_thread()
     old_term = signal.signal(signal.SIGTERM, _on_sigterm) if main else None
@@ -325,9 +389,10 @@ def _run(conn, cfg: dict, todo: np.ndarray, progress: bool, already: int, execut
             job = bar.add_task("sampling", total=meta["n"], completed=already) if bar is not None else None
             results = ex.map_unordered(evaluate_chunk, tasks(), key=lambda t: t[1][0])
             for _, rows in results:
-                sf.add_rows(conn, [sf.Row(*r) for r in rows])
+                stored = [as_row(r) for r in rows]
+                sf.add_rows(conn, stored)
                 if bar is not None and job is not None:
-                    bar.advance(job, len(rows))
+                    bar.advance(job, sum(r.style is None for r in stored))
     finally:
         if results is not None:
             results.close()  # cancels what is still running (an interruption, a lost cluster)
@@ -341,7 +406,7 @@ class _NothingValid(CartonistError):
     """Every sample of a build failed."""
 
 
-def _finalize(conn, cfg: dict) -> tuple[dict[str, Any], sf.SpaceIndex]:
+def _finalize(conn, cfg: dict) -> tuple[dict[str, Any], si.SpaceIndex]:
     """Decide acceptance over every sample, mark the working file complete; its meta and index.
 
     One streamed pass collects, per successful sample, its seed, metrics, a
@@ -381,7 +446,6 @@ def _finalize(conn, cfg: dict) -> tuple[dict[str, Any], sf.SpaceIndex]:
         seeds.append(seed)
         raw.extend(json.loads(metrics))
         kinds.append(sf.assembly_code(kind))
-    del topologies
     k = len(seeds)
     if not k:
         raise _NothingValid(f"no sample succeeded for a {cfg['dims']} mm box (first error: {first_error or 'no samples'})")
@@ -393,17 +457,43 @@ def _finalize(conn, cfg: dict) -> tuple[dict[str, Any], sf.SpaceIndex]:
                           meta["metric_threshold"], meta["geometry_threshold"])
     del pts, geo
     all_seeds = np.frombuffer(seeds, np.int64)
+    standards = _standards(conn, m, topologies)
+    del topologies
     with conn:
         conn.execute("DELETE FROM samples WHERE seed < ? OR seed >= ?", (lo, lo + n))
         conn.execute("UPDATE samples SET accepted = 0 WHERE accepted != 0")
         conn.executemany("UPDATE samples SET accepted = 1 WHERE seed = ?", ((int(s),) for s in all_seeds[keep]))
-        digest = sf.checksum(sf.Row(*r) for r in conn.execute(
-            "SELECT seed, design, topology, metrics, error, accepted, assembly FROM samples ORDER BY seed"))
+        digest = sf.checksum(sf.stored_rows(conn))
         final = {**meta, "complete": True, "checksum": digest}
         sf.set_meta(conn, final)
-    index = sf.SpaceIndex(all_seeds[keep].copy(), values[keep].copy(), code_of[keep].astype(np.int32), count, failed,
-                          k - int(keep.sum()), np.frombuffer(kinds, np.int8)[keep].copy())
+    std_seeds, std_raw, std_codes, std_kinds, std_names = standards
+    index = si.SpaceIndex(np.concatenate([all_seeds[keep], std_seeds]), np.vstack([values[keep], std_raw]),
+                          np.concatenate([code_of[keep], std_codes]).astype(np.int32), count, failed,
+                          k - int(keep.sum()), np.concatenate([np.frombuffer(kinds, np.int8)[keep], std_kinds]),
+                          std_names)
     return final, index
+
+
+def _standards(conn, m: int, topologies: dict[bytes, int]) -> tuple:
+    """The standard styles of the working file that fit the box, checked, as index arrays
+    ``(seeds, raw, topology codes, assembly codes, names)``; a style's topology number is
+    its topology's among the samples (``topologies``, digest to number), or a new one."""
+    seeds, raw, codes, kinds, names = [], [], [], [], []
+    for row in sf.stored_rows(conn, where="0"):  # the standards alone
+        bad = sf.check_row(row, m)
+        if bad:
+            raise sf.SpaceFileError(f"the working file of this build is damaged (standard {row.style!r}: {bad}); "
+                                    "overwrite it to start again")
+        if not row.ok:
+            continue
+        seeds.append(row.seed)
+        raw.append(json.loads(row.metrics or ""))
+        key = hashlib.blake2b((row.topology or "").encode("utf-8"), digest_size=16).digest()
+        codes.append(topologies.setdefault(key, len(topologies)))
+        kinds.append(sf.assembly_code(row.assembly))
+        names.append(row.style or "")
+    return (np.array(seeds, np.int64), np.array(raw, np.float64).reshape(len(seeds), m), np.array(codes, np.int64),
+            np.array(kinds, np.int8), tuple(names))
 
 
 def _groups(codes: np.ndarray, lengths: np.ndarray, flat: np.ndarray) -> Iterator[tuple[np.ndarray, np.ndarray]]:

@@ -1,7 +1,7 @@
 """The design-space file (``.ctn``): SQLite, versioned, no pickles.
 
 A ``.ctn`` file is an SQLite 3 database with ``PRAGMA application_id`` =
-0x43544E31 ("CTN1") and ``PRAGMA user_version`` = 2, and two tables::
+0x43544E31 ("CTN1") and ``PRAGMA user_version`` = 3, and three tables::
 
     meta(key TEXT PRIMARY KEY, value TEXT NOT NULL)     -- every value is JSON
     samples(seed INTEGER PRIMARY KEY,                   -- synthesize(dims, seed)
@@ -11,6 +11,9 @@ A ``.ctn`` file is an SQLite 3 database with ``PRAGMA application_id`` =
             error TEXT,        -- why synthesis or a metric failed, else NULL
             accepted INTEGER NOT NULL,   -- 1: in the space, 0: rejected or failed
             assembly TEXT)     -- the assembly class (line, crash_lock, hand), NULL if it failed
+    standards(style TEXT PRIMARY KEY,                   -- a standard style, made for the box
+              position INTEGER NOT NULL UNIQUE,         -- its place in the list (0, 1, ...)
+              design, topology, metrics, error, assembly)   -- as in samples
 
 ``meta`` keys: ``format`` ("cartonist-space"), ``version`` (2), ``dims``
 ({"length", "width", "height"} in mm), ``seed`` (first seed) and ``n`` (the
@@ -19,8 +22,25 @@ samples are seeds ``seed .. seed + n - 1``), ``metrics`` (a list of
 ease weight per step kind), ``metric_threshold`` and ``geometry_threshold``
 (acceptance), ``complete`` (true once every sample is in and acceptance is
 decided), ``checksum`` (SHA-256 over every sample row, see :func:`checksum`),
-``created_by`` and ``board`` (the board every sample was synthesized in:
-``{"name", "caliper", "grain"}``, see :class:`cartonist.model.board.Board`).
+``created_by``, ``board`` (the board every sample was synthesized in:
+``{"name", "caliper", "grain"}``, see :class:`cartonist.model.board.Board`)
+and ``openings`` (the opening mechanism types synthesis drew among, or null
+for those registered for synthesis; see :func:`cartonist.make.synthesis.synthesize`).
+
+**Standard styles.** Every space holds the standard styles
+(:data:`cartonist.styles.STYLES`) made for its box in its board, evaluated
+on its metrics, so its non-standard designs can be told from them and
+measured against them: ``standards`` has one row per style (an ``error``
+where the style does not fit the box). They are never dropped as
+duplicates and take no part in deciding which samples are accepted; every
+one that fits is a design of the space, after the accepted samples, and
+marked with its name. As a :class:`Row` a standard has the seed ``-1 -
+position`` and its ``style``; the checksum covers its row after the
+samples' rows.
+
+**Version 2** files (written before standards were stored) are read as
+they are: they have no standards. A build continues or extends only a file of
+this version (3).
 
 **Version 1** files (written before boards and assembly classes) are read
 too: they have no ``board`` (their designs are the paper's zero-thickness
@@ -36,16 +56,11 @@ transaction per finished chunk of samples, and renames it over ``<file>``
 when complete; :func:`write` writes a temporary file next to the target and
 renames it. A reader never sees a half-written ``.ctn``.
 
-**The index.** What queries need of a large space (the accepted seeds, their
-metrics, a number per topology, the sample counts) is a :class:`SpaceIndex`
-of NumPy arrays. :func:`scan` checks a whole file while streaming its rows
-(SQLite's ``quick_check``, every row, the checksum) and returns it;
-:func:`save_index` caches it next to the file as ``<file>.index.npz``, a
-NumPy archive of plain arrays (read with ``allow_pickle=False``) keyed by the
-file's checksum, size, modification time and inode, and :func:`load_index`
-returns it only while that key matches the file (anything else, a damaged
-archive included, is a cache miss). :class:`~cartonist.space.store.DesignStore` reads single
-designs from the file when they are asked for.
+**The index.** What queries need of a large space is a compact
+:class:`cartonist.space.index.SpaceIndex` of NumPy arrays, made by checking
+the whole file once and cached next to it (:mod:`cartonist.space.index`);
+:class:`~cartonist.space.store.DesignStore` reads single designs from the
+file when they are asked for.
 """
 
 from __future__ import annotations
@@ -54,20 +69,16 @@ import hashlib
 import json
 import math
 import sqlite3
-import zipfile
-from array import array
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Sequence
 
-import numpy as np
-
 from cartonist.errors import CartonistError
 
 FORMAT = "cartonist-space"
-VERSION = 2
+VERSION = 3
 #: the file versions this Cartonist reads
-READS = (1, 2)
+READS = (1, 2, 3)
 APPLICATION_ID = 0x43544E31  # "CTN1"
 SQLITE_MAGIC = b"SQLite format 3\x00"
 MAX_FILE_BYTES = 32 << 30  # a 10-million-sample space is about 14 GB
@@ -83,6 +94,15 @@ CREATE TABLE samples(
     accepted INTEGER NOT NULL DEFAULT 0,
     assembly TEXT
 );
+CREATE TABLE standards(
+    style TEXT PRIMARY KEY,
+    position INTEGER NOT NULL UNIQUE,
+    design TEXT,
+    topology TEXT,
+    metrics TEXT,
+    error TEXT,
+    assembly TEXT
+);
 """
 #: the assembly classes a sample may record (:data:`cartonist.checks.assembly.KINDS`), and their
 #: codes in the index (-1: not recorded, a version 1 file)
@@ -93,6 +113,9 @@ META_KEYS = ("format", "version", "dims", "seed", "n", "metrics", "ease_weights"
              "geometry_threshold", "complete", "checksum", "created_by")
 #: meta keys of version 2 files on top of :data:`META_KEYS`
 META_KEYS_2 = ("board",)
+#: meta keys of version 3 files on top of those: the opening mechanisms synthesis drew among
+#: (a list of type names, or null for those registered for synthesis)
+META_KEYS_3 = ("openings",)
 
 
 @dataclass(frozen=True)
@@ -106,17 +129,26 @@ class Row:
     error: str | None
     accepted: int = 0
     assembly: str | None = None  # the assembly class; None when failed (or a version 1 file)
+    style: str | None = None  # a standard style's name (its seed is -1 - its position); None for a sample
 
     @property
     def ok(self) -> bool:
         return self.error is None
 
 
+def standard_seed(position: int) -> int:
+    """The seed that stands for the standard style at ``position`` (-1, -2, ...)."""
+    return -1 - int(position)
+
+
 def row_line(r: Row, version: int = VERSION) -> bytes:
-    """The line of one row that the checksum covers (version 1 rows have no assembly)."""
+    """The line of one row that the checksum covers (version 1 rows have no assembly; a
+    standard's line ends with its style's name)."""
     fields: list[Any] = [r.seed, r.design, r.topology, r.metrics, r.error, r.accepted]
     if version >= 2:
         fields.append(r.assembly)
+    if r.style is not None:
+        fields.append(r.style)
     return json.dumps(fields).encode("utf-8") + b"\n"
 
 
@@ -160,11 +192,30 @@ def set_meta(conn: sqlite3.Connection, meta: dict[str, Any]) -> None:
 
 
 def add_rows(conn: sqlite3.Connection, rows: Sequence[Row]) -> None:
-    """Insert (or replace) rows in one transaction."""
+    """Insert (or replace) rows in one transaction: samples, and standards (rows with a ``style``)."""
     with conn:
         conn.executemany("INSERT OR REPLACE INTO samples(seed, design, topology, metrics, error, accepted, assembly) "
                          "VALUES (?, ?, ?, ?, ?, ?, ?)",
-                         [(r.seed, r.design, r.topology, r.metrics, r.error, r.accepted, r.assembly) for r in rows])
+                         [(r.seed, r.design, r.topology, r.metrics, r.error, r.accepted, r.assembly)
+                          for r in rows if r.style is None])
+        conn.executemany("INSERT OR REPLACE INTO standards(style, position, design, topology, metrics, error, assembly) "
+                         "VALUES (?, ?, ?, ?, ?, ?, ?)",
+                         [(r.style, -1 - r.seed, r.design, r.topology, r.metrics, r.error, r.assembly)
+                          for r in rows if r.style is not None])
+
+
+def stored_rows(conn: sqlite3.Connection, version: int = VERSION, where: str = "") -> Iterator[Row]:
+    """Every row as stored, unchecked: the samples in seed order (``where``, an SQL
+    condition on them, e.g. a seed range), then the standards in their order."""
+    assembly = "assembly" if version >= 2 else "NULL"
+    yield from (Row(*r) for r in conn.execute(
+        f"SELECT seed, design, topology, metrics, error, accepted, {assembly} FROM samples "
+        f"{'WHERE ' + where if where else ''} ORDER BY seed"))
+    if version >= 3:
+        for pos, style, design, topo, metrics, error, kind in conn.execute(
+                "SELECT position, style, design, topology, metrics, error, assembly FROM standards ORDER BY position"):
+            seed = standard_seed(pos) if isinstance(pos, int) and not isinstance(pos, bool) and pos >= 0 else pos
+            yield Row(seed, design, topo, metrics, error, int(error is None), kind, style)
 
 
 def write(path, meta: dict[str, Any], rows: Sequence[Row]) -> None:
@@ -227,11 +278,13 @@ def read(path, *, allow_incomplete: bool = False) -> tuple[dict[str, Any], list[
     """
     p, conn = open_file(path)
     try:
-        meta = _read_meta(p, conn, allow_incomplete, check=True)
-        rows = list(_rows(p, conn, len(meta["metrics"]), meta["version"]))
+        meta = checked_meta(p, conn, allow_incomplete, check=True)
+        rows = list(checked_rows(p, conn, len(meta["metrics"]), meta["version"]))
         if meta["complete"]:
-            _check_complete(p, meta, checksum(rows, meta["version"]), len(rows), rows[0].seed if rows else None,
-                            rows[-1].seed if rows else None, sum(r.accepted for r in rows))
+            samples = [r for r in rows if r.style is None]
+            check_complete(p, meta, checksum(rows, meta["version"]), len(samples),
+                            samples[0].seed if samples else None, samples[-1].seed if samples else None,
+                            sum(r.accepted for r in samples))
         return meta, rows
     except sqlite3.Error as e:
         raise fail(p, f"damaged space file ({e})") from None
@@ -249,14 +302,14 @@ def read_meta(path, *, allow_incomplete: bool = False, check: bool = False) -> d
     """
     p, conn = open_file(path)
     try:
-        return _read_meta(p, conn, allow_incomplete, check)
+        return checked_meta(p, conn, allow_incomplete, check)
     except sqlite3.Error as e:
         raise fail(p, f"damaged space file ({e})") from None
     finally:
         conn.close()
 
 
-def _read_meta(p: Path, conn: sqlite3.Connection, allow_incomplete: bool, check: bool) -> dict[str, Any]:
+def checked_meta(p: Path, conn: sqlite3.Connection, allow_incomplete: bool, check: bool) -> dict[str, Any]:
     app = conn.execute("PRAGMA application_id").fetchone()[0]
     if app != APPLICATION_ID:
         raise fail(p, "not a Cartonist space file (wrong application id)")
@@ -278,6 +331,8 @@ def _read_meta(p: Path, conn: sqlite3.Connection, allow_incomplete: bool, check:
     if isinstance(meta.get("version"), bool) or meta.get("version") not in READS:
         raise fail(p, f"unsupported space file version {meta.get('version')!r}; this Cartonist reads versions "
                        f"{', '.join(map(str, READS))}")
+    if meta["version"] >= 3 and "standards" not in tables:
+        raise fail(p, "damaged space file (its standards table is missing)")
     problems = check_meta(meta)
     if problems:
         raise fail(p, "damaged space file (" + "; ".join(problems) + ")")
@@ -286,19 +341,17 @@ def _read_meta(p: Path, conn: sqlite3.Connection, allow_incomplete: bool, check:
     return meta
 
 
-def _rows(p: Path, conn: sqlite3.Connection, n_metrics: int, version: int = VERSION) -> Iterator[Row]:
-    """Every stored row in seed order, each checked (:func:`check_row`)."""
-    assembly = "assembly" if version >= 2 else "NULL"
-    for seed, design, topo, metrics, error, accepted, kind in conn.execute(
-            f"SELECT seed, design, topology, metrics, error, accepted, {assembly} FROM samples ORDER BY seed"):
-        row = Row(seed, design, topo, metrics, error, accepted, kind)
+def checked_rows(p: Path, conn: sqlite3.Connection, n_metrics: int, version: int = VERSION) -> Iterator[Row]:
+    """Every stored row (:func:`stored_rows`), each checked (:func:`check_row`)."""
+    for row in stored_rows(conn, version):
         bad = check_row(row, n_metrics)
         if bad:
-            raise fail(p, f"damaged space file (sample {seed!r}: {bad})")
+            what = f"sample {row.seed!r}" if row.style is None else f"standard {row.style!r}"
+            raise fail(p, f"damaged space file ({what}: {bad})")
         yield row
 
 
-def _check_complete(p: Path, meta: dict[str, Any], digest: str, count: int, first: int | None, last: int | None,
+def check_complete(p: Path, meta: dict[str, Any], digest: str, count: int, first: int | None, last: int | None,
                     accepted: int) -> None:
     if meta["checksum"] != digest:
         raise fail(p, "damaged space file (checksum mismatch: the samples were changed or cut short)")
@@ -316,7 +369,8 @@ def _finite(v) -> bool:
 def check_meta(meta: dict[str, Any]) -> list[str]:
     """What is wrong with a space file's meta (empty when it is fine)."""
     out = []
-    keys = META_KEYS + (META_KEYS_2 if meta.get("version") != 1 else ())
+    version = meta.get("version")
+    keys = META_KEYS + (META_KEYS_2 if version != 1 else ()) + (META_KEYS_3 if version not in (1, 2) else ())
     missing = [k for k in keys if k not in meta]
     if missing:
         return [f"meta keys missing: {missing}"]
@@ -328,6 +382,9 @@ def check_meta(meta: dict[str, Any]) -> list[str]:
             board_of(meta)
         except ValueError as e:
             out.append(f"board: {e}")
+    opens = meta.get("openings")
+    if opens is not None and (not isinstance(opens, list) or not opens or not all(isinstance(t, str) for t in opens)):
+        out.append("openings must be null or a non-empty list of mechanism type names")
     dims = meta["dims"]
     if (not isinstance(dims, dict) or set(dims) != {"length", "width", "height"}
             or not all(_finite(v) and v > 0 for v in dims.values())):
@@ -360,7 +417,16 @@ def check_meta(meta: dict[str, Any]) -> list[str]:
 def check_row(row: Row, n_metrics: int) -> str:
     """What is wrong with one stored row ('' when it is fine)."""
     if isinstance(row.seed, bool) or not isinstance(row.seed, int):
-        return "seed is not an integer"
+        return "seed is not an integer" if row.style is None else "position is not an integer >= 0"
+    if row.style is not None:
+        from cartonist.styles import STYLES
+
+        if row.seed >= 0:
+            return "position is not an integer >= 0"
+        if row.style not in STYLES:
+            return f"unknown style {row.style!r}"
+    elif row.seed < 0:
+        return "seed is negative"
     if row.accepted not in (0, 1):
         return "accepted must be 0 or 1"
     if row.assembly is not None and row.assembly not in ASSEMBLY_KINDS:
@@ -378,173 +444,3 @@ def check_row(row: Row, n_metrics: int) -> str:
     if not isinstance(vals, list) or len(vals) != n_metrics or not all(_finite(v) for v in vals):
         return f"metrics must be a list of {n_metrics} finite numbers"
     return ""
-
-
-# -- the compact index of a large space ------------------------------------------------
-INDEX_SUFFIX = ".index.npz"
-INDEX_VERSION = 2
-
-
-@dataclass(frozen=True)
-class SpaceIndex:
-    """What queries need of a space, as compact arrays: no Python object per sample.
-
-    ``seeds`` (int64), ``raw`` (float64, one row of metric values per
-    design, columns in meta order), ``topology_codes`` (int32, one number
-    per distinct topology; the topologies themselves stay in the file) and
-    ``assembly`` (int8, the index in :data:`ASSEMBLY_KINDS` of each design's
-    assembly class, -1 when not recorded) are the *accepted* samples in seed
-    order; ``n_samples``, ``n_failed`` and ``n_rejected`` count every sample.
-    """
-
-    seeds: np.ndarray
-    raw: np.ndarray
-    topology_codes: np.ndarray
-    n_samples: int
-    n_failed: int
-    n_rejected: int
-    assembly: np.ndarray | None = None  # None: every one unknown (-1)
-
-    def assembly_codes(self) -> np.ndarray:
-        """``assembly`` as an int8 array, -1 everywhere when it is None."""
-        if self.assembly is None:
-            return np.full(len(self.seeds), UNKNOWN_ASSEMBLY, np.int8)
-        return self.assembly
-
-
-class _IndexBuilder:
-    """Collects the accepted rows of a space into a :class:`SpaceIndex`."""
-
-    def __init__(self, n_metrics: int) -> None:
-        self.m = n_metrics
-        self.seeds = array("q")
-        self.raw = array("d")
-        self.codes = array("q")
-        self.kinds = array("b")
-        self.names: dict[str, int] = {}
-        self.n = self.failed = self.rejected = 0
-
-    def add(self, row: Row) -> None:
-        self.n += 1
-        if not row.ok:
-            self.failed += 1
-            return
-        if not row.accepted:
-            self.rejected += 1
-            return
-        self.seeds.append(row.seed)
-        self.raw.extend(json.loads(row.metrics or ""))
-        self.codes.append(self.names.setdefault(row.topology or "", len(self.names)))
-        self.kinds.append(assembly_code(row.assembly))
-
-    def index(self) -> SpaceIndex:
-        k = len(self.seeds)
-        return SpaceIndex(np.frombuffer(self.seeds, np.int64).copy(),
-                          np.frombuffer(self.raw, np.float64).reshape(k, self.m).copy(),
-                          np.frombuffer(self.codes, np.int64).astype(np.int32), self.n, self.failed, self.rejected,
-                          np.frombuffer(self.kinds, np.int8).copy())
-
-
-def index_of_rows(rows: Iterable[Row], n_metrics: int) -> SpaceIndex:
-    """The :class:`SpaceIndex` of rows in seed order (each already checked)."""
-    b = _IndexBuilder(n_metrics)
-    for r in rows:
-        b.add(r)
-    return b.index()
-
-
-def scan(path) -> tuple[dict[str, Any], SpaceIndex]:
-    """Check a complete space file as :func:`read` does, keeping only its :class:`SpaceIndex`.
-
-    The rows are streamed (checked, hashed and dropped one by one), so memory
-    does not grow with the designs' text.
-
-    Raises:
-        SpaceFileError: as :func:`read`.
-    """
-    p, conn = open_file(path)
-    try:
-        meta = _read_meta(p, conn, False, check=True)
-        b = _IndexBuilder(len(meta["metrics"]))
-        h = hashlib.sha256()
-        first = last = None
-        version = meta["version"]
-        for r in _rows(p, conn, b.m, version):
-            h.update(row_line(r, version))
-            first = r.seed if first is None else first
-            last = r.seed
-            b.add(r)
-        _check_complete(p, meta, h.hexdigest(), b.n, first, last, len(b.seeds))
-        return meta, b.index()
-    except sqlite3.Error as e:
-        raise fail(p, f"damaged space file ({e})") from None
-    finally:
-        conn.close()
-
-
-def index_path(path) -> Path:
-    """Where the index of the space file ``path`` is cached: ``<path>.index.npz``."""
-    p = Path(path)
-    return p.with_name(p.name + INDEX_SUFFIX)
-
-
-def _index_key(path: Path, meta: dict[str, Any]) -> str:
-    """What the cached index belongs to: this file's checksum, size, modification time and inode."""
-    st = path.stat()
-    return f"{INDEX_VERSION}:{meta['checksum']}:{st.st_size}:{st.st_mtime_ns}:{st.st_ino}"
-
-
-def save_index(path, meta: dict[str, Any], index: SpaceIndex) -> Path | None:
-    """Cache ``index`` next to the space file ``path`` (atomically); None when that cannot be written.
-
-    The cache is a NumPy ``.npz`` of plain arrays (no pickles): the index
-    and the key of the file it belongs to (:func:`load_index` checks it).
-    """
-    from cartonist.exchange.atomic import atomic_path
-
-    p = Path(path)
-    target = index_path(p)
-    try:
-        key = _index_key(p, meta)
-        with atomic_path(target) as tmp, open(tmp, "wb") as f:
-            np.savez(f, key=np.array(key), seeds=index.seeds, raw=index.raw, codes=index.topology_codes,
-                     assembly=index.assembly_codes(),
-                     counts=np.array([index.n_samples, index.n_failed, index.n_rejected], np.int64))
-    except (OSError, ValueError):
-        return None
-    return target
-
-
-def load_index(path, meta: dict[str, Any]) -> SpaceIndex | None:
-    """The cached index of the space file ``path`` if it belongs to the file as it is now, else None.
-
-    A missing, stale (another checksum, size, time or inode), damaged or
-    malformed cache is None: the caller rebuilds it with :func:`scan`.
-    """
-    p = Path(path)
-    target = index_path(p)
-    try:
-        if not target.is_file() or target.stat().st_size > MAX_FILE_BYTES:
-            return None
-        with np.load(target, allow_pickle=False) as z:
-            if set(z.files) != {"key", "seeds", "raw", "codes", "assembly", "counts"} \
-                    or str(z["key"]) != _index_key(p, meta):
-                return None
-            seeds, raw, codes, kinds, counts = z["seeds"], z["raw"], z["codes"], z["assembly"], z["counts"]
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
-        return None
-    m = len(meta["metrics"])
-    k = len(seeds)
-    ok = (seeds.dtype == np.int64 and seeds.ndim == 1 and raw.dtype == np.float64 and raw.shape == (k, m)
-          and codes.dtype == np.int32 and codes.shape == (k,) and counts.dtype == np.int64 and counts.shape == (3,)
-          and kinds.dtype == np.int8 and kinds.shape == (k,)
-          and bool(((kinds >= UNKNOWN_ASSEMBLY) & (kinds < len(ASSEMBLY_KINDS))).all())
-          and k >= 1 and bool(np.isfinite(raw).all())
-          and (k < 2 or bool((np.diff(seeds) > 0).all())) and int(codes.min()) >= 0
-          and int(counts[0]) == meta["n"] and k + int(counts[1]) + int(counts[2]) == int(counts[0]))
-    if not ok:
-        return None
-    return SpaceIndex(seeds, raw, codes, int(counts[0]), int(counts[1]), int(counts[2]), kinds)
-
-
-# -- designs read on demand ----------------------------------------------------------------

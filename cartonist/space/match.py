@@ -20,6 +20,8 @@ class Match:
         target: the normalized target asked for.
         refined: True when :mod:`cartonist.space.refine` made the design.
         source: for a refined design, the index it started from.
+        style: the standard style the design is, when the query returned one
+            of the space's standards (:attr:`DesignSpace.standards`), else None.
     """
 
     __slots__ = ("_space", "index", "distance", "raw", "normalized", "target", "refined", "source", "_design",
@@ -39,6 +41,10 @@ class Match:
         self._pattern = pattern
 
     @property
+    def style(self) -> str | None:
+        return None if self.index is None else self._space.standard(self.index)
+
+    @property
     def design(self) -> Design:
         if self._design is None:
             self._design = self._space.design(self.index)
@@ -51,13 +57,16 @@ class Match:
         return self._pattern
 
     def to_dict(self) -> dict[str, Any]:
-        """``{target, distance, properties: {raw, normalized}, design}`` (JSON-ready)."""
-        return {"target": dict(self.target), "distance": self.distance,
+        """``{target, distance, standard, properties: {raw, normalized}, design}`` (JSON-ready;
+        ``standard`` is the standard style's name or None)."""
+        return {"target": dict(self.target), "distance": self.distance, "standard": self.style,
                 "properties": {"raw": dict(self.raw), "normalized": dict(self.normalized)},
                 "design": self.design.to_dict()}
 
     def __repr__(self) -> str:
         where = f"refined from {self.source}" if self.refined else f"index {self.index}"
+        if self.style is not None:
+            where += f", standard {self.style}"
         return f"Match({where}, distance {self.distance:.4g})"
 
 

@@ -42,6 +42,15 @@ boards is the paper's caliper 0), and each records its assembly class
 ``hand``), so ``query(..., assembly="line")`` is a filter on an array, not a
 recomputation (a version 1 file has no classes and refuses the filter).
 
+Every space also holds the **standard styles** (:data:`cartonist.styles.STYLES`:
+RTE, STE, ...) made for its box in its board: they are evaluated on the
+space's metrics at build time, stored in the file, and are designs of the
+space after the accepted samples, marked with their names
+(:attr:`DesignSpace.standards`, :meth:`DesignSpace.standard`). They count in
+the normalization and a query may return one; they never take part in
+accepting samples. A file written before standards were stored (version 2)
+has none.
+
 A space read from a file (:meth:`DesignSpace.load`) holds compact arrays
 only: the seeds, the metrics (raw and normalized), a topology number and an
 assembly code per design, taken from the index cached next to the file (``<file>.index.npz``,
@@ -76,6 +85,7 @@ from cartonist.model.board import Board
 from cartonist.model.box import Dims
 from cartonist.model.frozen import frozen
 from cartonist.space import file as sf
+from cartonist.space import index as si
 from cartonist.space.accept import (
     GEOMETRY_THRESHOLD,
     METRIC_THRESHOLD,
@@ -109,19 +119,20 @@ class DesignSpace:
     """A sampled design space for one box: designs, their metrics, and queries.
 
     Build one with :meth:`build` or read one with :meth:`load`. Rows are the
-    accepted designs in seed order; ``raw`` and ``normalized`` are read-only
-    ``(N, M)`` arrays whose columns follow :attr:`metric_names`.
+    accepted designs in seed order, then the standard styles that fit the box
+    (:attr:`standards`; their seeds are negative); ``raw`` and ``normalized``
+    are read-only ``(N, M)`` arrays whose columns follow :attr:`metric_names`.
     """
 
     def __init__(self, meta: dict[str, Any], rows: Sequence[sf.Row] | None = None, *,
-                 index: sf.SpaceIndex | None = None, store: DesignStore | None = None) -> None:
+                 index: si.SpaceIndex | None = None, store: DesignStore | None = None) -> None:
         self._meta = dict(meta)
         n_metrics = len(meta["metrics"])
         if rows is not None:  # in memory: every row kept, designs by seed
             if index is not None or store is not None:
                 raise TypeError("give rows, or index and store, not both")
             self._rows = list(rows)
-            index = sf.index_of_rows(self._rows, n_metrics)
+            index = si.index_of_rows(self._rows, n_metrics)
             self._texts: dict[int, str] | None = {r.seed: r.design or "" for r in self._rows if r.accepted}
             self._topos: dict[int, str] = {r.seed: r.topology or "" for r in self._rows if r.accepted}
         elif index is None or store is None:
@@ -130,7 +141,9 @@ class DesignSpace:
             self._texts = None
         self._index = index
         self._store = store
-        if not len(index.seeds):
+        #: the standard styles among the designs, in order: they are the last rows
+        self.standards: tuple[str, ...] = tuple(index.standards)
+        if len(index.seeds) <= len(self.standards):
             raise CartonistError("a design space needs at least one accepted design")
         self.dims = Dims(**meta["dims"])
         self.metrics = tuple(MetricInfo(m["name"], m["higher_is_better"], m["description"]) for m in meta["metrics"])
@@ -140,8 +153,10 @@ class DesignSpace:
                 raise CartonistError(f"bad metric name {name!r} in space")
         self.ease_weights = dict(meta["ease_weights"])
         self.board = sf.board_of(meta)
+        #: the opening mechanism types the samples were drawn among (None: those registered for synthesis)
+        self.openings: tuple[str, ...] | None = None if meta.get("openings") is None else tuple(meta["openings"])
         self.seeds = frozen(np.asarray(index.seeds, dtype=np.int64))
-        self.topologies: Sequence[str] = _Topologies(self)
+        self.topologies: Sequence[str] = _Lazy(self, self._topology, tuple, "topologies")  # read from the file
         self.raw = frozen(np.asarray(index.raw, dtype=np.float64).reshape(len(self.seeds), n_metrics))
         self._higher = np.array([m.higher_is_better for m in self.metrics])
         self.lo = frozen(self.raw.min(axis=0))
@@ -157,10 +172,26 @@ class DesignSpace:
     def __len__(self) -> int:
         return len(self.seeds)
 
+    def standard(self, i: int) -> str | None:
+        """The standard style row ``i`` is (``"rte"``, ...), or None for a sampled design."""
+        i = self._at(i)
+        first = self.n_accepted
+        return self.standards[i - first] if i >= first else None
+
+    @property
+    def standard_rows(self) -> dict[str, int]:
+        """The row of every standard style of the space, by name."""
+        return {name: self.n_accepted + k for k, name in enumerate(self.standards)}
+
     @property
     def n_samples(self) -> int:
         """Samples drawn (accepted, rejected and failed)."""
         return self._index.n_samples
+
+    @property
+    def n_accepted(self) -> int:
+        """Samples accepted: the designs of the space but its standard styles."""
+        return len(self) - len(self.standards)
 
     @property
     def n_failed(self) -> int:
@@ -235,10 +266,24 @@ class DesignSpace:
             self._designs[i] = d
         return d
 
+    def design_in(self, i: int, board: Board) -> Design:
+        """Row ``i``'s design made in ``board``: a standard style is made again for it (its
+        sizes follow the caliper), a sampled design keeps its parameters (checked in that
+        board, so this may raise :class:`~cartonist.design.design.DesignError`)."""
+        d = self.design(i)
+        if d.board == board:
+            return d
+        style = self.standard(i)
+        if style is not None:
+            from cartonist.styles import make_style
+
+            return make_style(style, self.dims, board)
+        return d.with_board(board)
+
     @property
-    def designs(self) -> "_Designs":
+    def designs(self) -> Sequence[Design]:
         """Every design, as a lazy read-only sequence."""
-        return _Designs(self)
+        return _Lazy(self, self.design, list, "designs")
 
     def pattern(self, i: int):
         """Row ``i``'s pattern (built on first use; the last 64 are kept)."""
@@ -282,6 +327,8 @@ class DesignSpace:
         lines = [f"design space for a {self.dims} mm box in {self.board.describe()} board: {len(self)} designs "
                  f"({self.n_samples} samples, {self.n_rejected} rejected as duplicates, {self.n_failed} failed), "
                  f"{len(np.unique(self._index.topology_codes))} topologies{kinds}"]
+        if self.standards:
+            lines.append(f"  standard styles among them: {', '.join(self.standards)}")
         for j, m in enumerate(self.metrics):
             lines.append(f"  {m.name:<12} {self.lo[j]:>14.6g} .. {self.hi[j]:<14.6g} "
                          f"({'higher' if m.higher_is_better else 'lower'} is better)")
@@ -457,11 +504,11 @@ class DesignSpace:
                 of another version, or not a space file.
         """
         meta = sf.read_meta(path)
-        index = sf.load_index(path, meta) if cache else None
+        index = si.load_index(path, meta) if cache else None
         if index is None:
-            meta, index = sf.scan(path)
+            meta, index = si.scan(path)
             if cache:
-                sf.save_index(path, meta, index)
+                si.save_index(path, meta, index)
         store = DesignStore(path, meta)
         try:
             return cls(meta, index=index, store=store)
@@ -476,7 +523,7 @@ class DesignSpace:
               ease_weights: Mapping[str, float] | None = None, metric_threshold: float = METRIC_THRESHOLD,
               geometry_threshold: float = GEOMETRY_THRESHOLD, chunk: int | None = None,
               overwrite: bool = False, executor: Executor | None = None, board: Board | str | None = None,
-              caliper: float | None = None) -> "DesignSpace":
+              caliper: float | None = None, openings: Sequence[str] | None = None) -> "DesignSpace":
         """Sample ``n`` designs (seeds ``seed .. seed + n - 1``) and keep the accepted ones.
 
         With ``path``, the build is resumable: finished chunks are committed to
@@ -490,7 +537,10 @@ class DesignSpace:
         :class:`~cartonist.model.board.Board` or preset name; default a common
         folding boxboard), with ``caliper`` (mm) overriding its thickness (see
         :func:`cartonist.model.board.as_board`); the file records it, and the
-        designs load in it.
+        designs load in it. ``openings`` (opening mechanism types, e.g.
+        ``("tuck_and_tongue", "crash_lock_bottom")``) are those synthesis draws
+        among (default: those registered for synthesis; see
+        :func:`cartonist.make.synthesis.synthesize`); the file records them.
 
         The chunks of seeds run on ``executor`` (a
         :class:`cartonist.scale.executor.Executor`: a local pool, a local Dask
@@ -508,26 +558,27 @@ class DesignSpace:
 
         return build_space(cls, dims, n, seed, workers, path, progress, metrics=metrics, ease_weights=ease_weights,
                            metric_threshold=metric_threshold, geometry_threshold=geometry_threshold, chunk=chunk,
-                           overwrite=overwrite, executor=executor, board=board, caliper=caliper)
+                           overwrite=overwrite, executor=executor, board=board, caliper=caliper, openings=openings)
 
 
-class _Topologies(Sequence):
-    """The topology key of every design, read from the file when asked for (a read-only sequence)."""
+class _Lazy(Sequence):
+    """A read-only view of one thing per design of a space, each got when asked for:
+    ``get(row)`` gives it, ``whole`` makes a slice's container (tuple or list)."""
 
-    def __init__(self, space: DesignSpace) -> None:
-        self._space = space
+    def __init__(self, space: DesignSpace, get, whole, what: str) -> None:
+        self._space, self._get, self._whole, self._what = space, get, whole, what
 
     def __len__(self) -> int:
         return len(self._space)
 
     def __getitem__(self, i):
         if isinstance(i, slice):
-            return tuple(self[j] for j in range(*i.indices(len(self))))
-        return self._space._topology(self._space._at(i))
+            return self._whole(self._get(j) for j in range(*i.indices(len(self))))
+        return self._get(self._space._at(i))
 
-    def __iter__(self) -> Iterator[str]:
+    def __iter__(self) -> Iterator:
         for i in range(len(self)):
-            yield self._space._topology(i)
+            yield self._get(i)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Sequence) or isinstance(other, str):
@@ -537,28 +588,7 @@ class _Topologies(Sequence):
     __hash__ = None  # type: ignore[assignment]
 
     def __repr__(self) -> str:
-        return f"<{len(self)} topologies>"
-
-
-class _Designs(Sequence):
-    """Lazy view of a space's designs."""
-
-    def __init__(self, space: DesignSpace) -> None:
-        self._space = space
-
-    def __len__(self) -> int:
-        return len(self._space)
-
-    def __getitem__(self, i):
-        if isinstance(i, slice):
-            return [self._space.design(j) for j in range(*i.indices(len(self)))]
-        return self._space.design(i)
-
-    def __iter__(self) -> Iterator[Design]:
-        for i in range(len(self)):
-            yield self._space.design(i)
-
-
+        return f"<{len(self)} {self._what}>"
 
 
 __all__ = ["DesignSpace", "Match", "MetricInfo", "accept_samples", "evaluate_seed", "geometry_vector", "normalize",

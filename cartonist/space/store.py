@@ -32,34 +32,49 @@ class DesignStore:
             conn.close()
             raise fail(p, "the file changed while it was being opened; open it again")
         self.path = p
+        self._version = int(meta["version"])
         self._conn = conn
         self._lock = threading.Lock()
         self._closer = weakref.finalize(self, conn.close)  # closed with the space, not left to the collector
 
     def text(self, seed: int) -> str:
-        """The design JSON of sample ``seed``."""
-        with self._lock:
-            try:
-                row = self._conn.execute("SELECT design FROM samples WHERE seed = ?", (int(seed),)).fetchone()
-            except sqlite3.Error as e:
-                raise fail(self.path, f"damaged space file ({e})") from None
-        if row is None or not isinstance(row[0], str):
-            raise fail(self.path, f"damaged space file (sample {seed} has no design)")
-        return row[0]
+        """The design JSON of sample ``seed`` (a negative seed: a standard style's, see
+        :func:`cartonist.space.file.standard_seed`)."""
+        return self._field("design", seed)
 
     def topology(self, seed: int) -> str:
         """The topology key of sample ``seed``."""
+        return self._field("topology", seed)
+
+    def _field(self, column: str, seed: int) -> str:
+        seed = int(seed)
+        sql = (f"SELECT {column} FROM samples WHERE seed = ?" if seed >= 0 else
+               f"SELECT {column} FROM standards WHERE position = ?")
         with self._lock:
             try:
-                row = self._conn.execute("SELECT topology FROM samples WHERE seed = ?", (int(seed),)).fetchone()
+                row = self._conn.execute(sql, (seed if seed >= 0 else -1 - seed,)).fetchone()
             except sqlite3.Error as e:
                 raise fail(self.path, f"damaged space file ({e})") from None
         if row is None or not isinstance(row[0], str):
-            raise fail(self.path, f"damaged space file (sample {seed} has no topology)")
+            what = f"sample {seed}" if seed >= 0 else f"standard style {-1 - seed}"
+            raise fail(self.path, f"damaged space file ({what} has no {column})")
         return row[0]
 
     def accepted(self, block: int = 4096) -> Iterator[tuple[int, str]]:
-        """``(seed, design JSON)`` of every accepted sample in seed order, read ``block`` rows at a time."""
+        """``(seed, design JSON)`` of every accepted sample in seed order, read ``block`` rows at a
+        time, then of every standard style that fits the box (negative seeds, in their order)."""
+        yield from self._samples(block)
+        if self._version < 3:
+            return
+        with self._lock:
+            try:
+                rows = self._conn.execute("SELECT position, design FROM standards WHERE error IS NULL "
+                                          "ORDER BY position").fetchall()
+            except sqlite3.Error as e:
+                raise fail(self.path, f"damaged space file ({e})") from None
+        yield from ((-1 - pos, text) for pos, text in rows)
+
+    def _samples(self, block: int) -> Iterator[tuple[int, str]]:
         last = -1
         while True:
             with self._lock:

@@ -21,7 +21,7 @@ from typing import Any, Callable, Mapping, Sequence
 from cartonist.checks.metrics import DEFAULT_METRICS, evaluate
 from cartonist.layout.build import as_pattern
 
-__all__ = ["compare_to_style", "comparison_lines", "standard_points"]
+__all__ = ["compare_to_style", "comparison_lines", "standard_points", "space_standards"]
 
 
 def compare_to_style(pattern, style: str = "rte", names: Sequence[str] = DEFAULT_METRICS,
@@ -113,3 +113,20 @@ def _standard_raw(dims, board, names: tuple[str, ...], weights: tuple[tuple[str,
         values = evaluate(pattern, names, dict(weights) or None)
         out.append((name, tuple((k, float(v)) for k, v in values.items())))
     return tuple(out)
+
+
+def space_standards(space, names: Sequence[str]) -> list[tuple[str, list[float]]]:
+    """``(style, normalized values of names)`` of every standard style of ``space``, for
+    marking them: the rows the space holds (:attr:`~cartonist.space.space.DesignSpace.standards`),
+    or, for a space file of before standards were stored, the styles made for its box
+    here (:func:`standard_points`; none when a metric cannot be evaluated in this process)."""
+    from cartonist.errors import CartonistError
+
+    if space.standards:
+        cols = [space.metric_names.index(n) for n in names]
+        return [(name, [float(space.normalized[row, c]) for c in cols]) for name, row in space.standard_rows.items()]
+    try:
+        return [(n, [v[k] for k in names]) for n, v in
+                standard_points(space.dims, space.board, names, space.ease_weights, space.normalize_raw)]
+    except CartonistError:  # a metric this process cannot evaluate (a custom one not registered)
+        return []

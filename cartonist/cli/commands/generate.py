@@ -10,6 +10,7 @@ import argparse
 from cartonist.cli.args import (
     UsageError,
     add_board_options,
+    add_openings_option,
     add_render_options,
     add_step_options,
     board_from_args,
@@ -47,13 +48,13 @@ def run(args) -> int:
     if args.style is not None:
         from cartonist.styles import style_pattern
 
-        if args.seed is not None or args.lap != "inside":
-            raise UsageError("--seed and --lap choose a synthesized design; a --style is made by its house rules "
-                             "(its joint laps inside)")
+        if args.seed is not None or args.lap != "inside" or args.openings is not None:
+            raise UsageError("--seed, --lap and --openings choose a synthesized design; a --style is made by its "
+                             "house rules (its joint laps inside)")
         pattern = style_pattern(args.style, args.dims, board_from_args(args))
     else:
         pattern = synthesize(args.dims, seed=0 if args.seed is None else args.seed, board=board_from_args(args),
-                             lap=args.lap)
+                             lap=args.lap, openings=args.openings)
     formats = args.formats or FORMATS
     opts = render_options(args, pattern, formats)  # checked before anything is written
     written = write_outputs(pattern, out, formats, opts)
@@ -71,6 +72,7 @@ def register(sub) -> None:
                    help="where glue tabs lap on the face they glue to (default inside: a manufacturer's joint)")
     g.add_argument("--style", type=style_arg, default=None, metavar="NAME",
                    help="a standard style instead of a synthesized design (rte, ste, ...); 'list' lists them")
+    add_openings_option(g)
     add_board_options(g)
     add_render_options(g)
     add_step_options(g)

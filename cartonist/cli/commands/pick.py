@@ -126,7 +126,8 @@ def run(args) -> int:
         from cartonist.checks.metrics import evaluate
         from cartonist.layout.build import build_pattern
 
-        pattern = build_pattern(pattern.design.with_board(board))
+        pattern = build_pattern(space.design_in(match.index, board) if not match.refined
+                                else pattern.design.with_board(board))
         raw = evaluate(pattern, space.metric_names, space.ease_weights)
         actual = (raw, space.normalize_raw(raw))
     formats = args.formats or FORMATS
@@ -149,6 +150,7 @@ def run(args) -> int:
 
         return EXIT_OK if not board_report(pattern) else EXIT_FAILED
     what = (f"refined from design {match.source}" if match.refined
+            else f"design {match.index} of {len(space)} (standard style {match.style})" if match.style is not None
             else f"design {match.index} of {len(space)} (seed {match.design.seed})")
     kind = f", assembly {space.assembly(match.index)}" if not match.refined and space.has_assembly else ""
     print(f"{what} in {args.space}: distance {match.distance:.4g} to the target{kind}")

@@ -30,6 +30,7 @@ from cartonist.cli.args import (
     UsageError,
     add_board_options,
     add_cluster_options,
+    add_openings_option,
     board_from_args,
     cluster_executor,
     dims_arg,
@@ -70,7 +71,7 @@ def run(args) -> int:
                                   progress=not args.no_progress, metrics=names, ease_weights=weights or None,
                                   metric_threshold=args.threshold, geometry_threshold=args.geometry_threshold,
                                   chunk=args.chunk, overwrite=args.overwrite, executor=executor,
-                                  board=board_from_args(args))
+                                  board=board_from_args(args), openings=args.openings)
     except KeyboardInterrupt:
         print(f"cartonist: interrupted; finished samples are kept in {out}.partial: "
               f"run the same command again to continue", file=sys.stderr)
@@ -112,6 +113,7 @@ def register(sub) -> None:
     s.add_argument("--chunk", type=positive_int_arg, default=None, metavar="K",
                    help="seeds per worker task; each finished task is saved (default: up to 50)")
     add_board_options(s)
+    add_openings_option(s)
     s.add_argument("--overwrite", action="store_true", help="replace a file built with other options")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_cluster_options(s)

@@ -5,7 +5,9 @@ One row per design: ``id`` (its index in the space), ``seed``, ``net``,
 ``assembly`` (its assembly class, ``line``, ``crash_lock`` or ``hand``, as the
 file records it; empty for a space file of version 1, which has none),
 ``style`` (the standard style its structure is, :func:`cartonist.styles.style_of`,
-or empty), then
+or empty), ``standard`` (the name of a standard style the space holds for
+comparison, :attr:`~cartonist.space.space.DesignSpace.standards`; empty for a
+sampled design, and its seed is empty), then
 every metric raw, then every metric normalized (``NAME_norm``). Floats are
 written in full precision.
 
@@ -36,7 +38,8 @@ def run(args) -> int:
     w = csv.writer(sys.stdout, lineterminator="\n")
     from cartonist.styles import style_of
 
-    w.writerow(["id", "seed", "net", "mechanisms", "assembly", "style", *names, *(f"{n}_norm" for n in names)])
+    w.writerow(["id", "seed", "net", "mechanisms", "assembly", "style", "standard", *names,
+                *(f"{n}_norm" for n in names)])
     raw: list[list[float]] = []
     norm: list[list[float]] = []
     kinds: list[int] = []
@@ -47,7 +50,7 @@ def run(args) -> int:
             kinds = space.assembly_codes[i:i + BLOCK].tolist()
         d = json.loads(text)
         w.writerow([i, d["seed"], d["net"], ";".join(m["type"] for m in d["mechanisms"]), labels[kinds[i % BLOCK]],
-                    style_of(d) or "", *raw[i % BLOCK], *norm[i % BLOCK]])
+                    style_of(d) or "", space.standard(i) or "", *raw[i % BLOCK], *norm[i % BLOCK]])
     sys.stdout.flush()  # a closed pipe (`| head`) shows here, and cli.main ends quietly
     return EXIT_OK
 
@@ -55,6 +58,7 @@ def run(args) -> int:
 def register(sub) -> None:
     t = sub.add_parser("table", help="print the designs of a space as CSV",
                        description="Print one CSV row per design of a .ctn space: id, seed, net, mechanism types, "
-                                   "assembly class, standard style, and every metric raw and normalized.")
+                                   "assembly class, standard style, whether it is one of the standards the space holds, "
+                                   "and every metric raw and normalized.")
     t.add_argument("space", type=space_file_arg, help="a .ctn file from `cartonist space`")
     t.set_defaults(func=run)
