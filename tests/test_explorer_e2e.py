@@ -284,7 +284,7 @@ def test_page_loads_offline_with_every_part(page):
     grey = {r for r, f in fills if f == "#c9c9c9"}
     assert "glue_tab" in grey and not grey & {"bottom", "top", "front", "rear", "left", "right"}
     labels = svg.locator(".cx-labels text").all_text_contents()
-    assert "bottom" in labels and any("glue tab" in t for t in labels)
+    assert "front" in labels and set(labels) & {"glue tab", "tuck", "lock female", "dust flap"}  # faces and mechanisms
     # text: target and actual, raw and normalized, for every metric
     for name in ("efficiency", "ease", "stability", "panels"):
         row = p.locator(f"#row-{name}")
