@@ -46,9 +46,10 @@ from dataclasses import replace
 import numpy as np
 
 from cartonist.errors import CartonistError
-from cartonist.layout.weld import on_line, split_tees, weld
+from cartonist.layout.offset import dot3, move_edges, point_distance
+from cartonist.layout.weld import on_unit_line, split_tees, unit_line, weld
 from cartonist.model.frozen import frozen
-from cartonist.model.transforms import apply
+from cartonist.model.transforms import apply, axes_rotations, hinge_axes
 
 #: the shortest knife segment a die can have (mm)
 MIN_KNIFE = 1.0
@@ -75,75 +76,6 @@ def board_levels(pattern, depth) -> tuple[int, ...]:
     for i, p in enumerate(panels):
         top[p.face] = max(top.get(p.face, 0), depth[i])
     return tuple(top[p.face] - depth[i] for i, p in enumerate(panels))
-
-
-def move_edges(points: np.ndarray, bulges, shifts, tol: float) -> tuple[np.ndarray, tuple[float, ...]]:
-    """A counter-clockwise polygon with edge ``k`` moved outward by ``shifts[k]``.
-
-    Each vertex is where its two moved edges meet; where two collinear edges
-    move by different amounts a square step joins them (two vertices). An edge
-    that its neighbours' moves overrun (it would turn back) is dropped and
-    its neighbours meet instead. Arcs move with their chords.
-    """
-    pts = np.asarray(points, float)
-    sh = [float(x) for x in shifts]
-    if not any(sh):
-        return pts.copy(), tuple(bulges)
-    n = len(pts)
-    edges = []  # (a point on the moved line, direction, shift, bulge, original start)
-    for k in range(n):
-        d = pts[(k + 1) % n] - pts[k]
-        u = d / np.linalg.norm(d)
-        out_n = np.array([u[1], -u[0]])  # right of a CCW edge: outward
-        edges.append((pts[k] + sh[k] * out_n, u, sh[k], float(bulges[k]), pts[k]))
-    for _ in range(n):
-        corners = [_meet(edges[k - 1], edges[k], tol) for k in range(len(edges))]
-        bad = None
-        for k in range(len(edges)):
-            start = corners[k][-1]
-            end = corners[(k + 1) % len(edges)][0]
-            if (end - start) @ edges[k][1] < -tol and edges[k][3] == 0.0:
-                bad = k
-                break
-        if bad is None or len(edges) <= 3:
-            break
-        del edges[bad]
-    new_pts: list[np.ndarray] = []
-    new_b: list[float] = []
-    for k in range(len(edges)):
-        pair = corners[k]
-        if len(pair) == 2:  # a step between collinear edges
-            new_pts.append(pair[0])
-            new_b.append(0.0)
-        new_pts.append(pair[-1])
-        new_b.append(edges[k][3])
-    keep_p: list[np.ndarray] = []
-    keep_b: list[float] = []
-    for q, b in zip(new_pts, new_b):  # drop repeated points (and the empty edges between)
-        if keep_p and np.linalg.norm(keep_p[-1] - q) <= tol:
-            keep_b[-1] = b
-            continue
-        keep_p.append(q)
-        keep_b.append(b)
-    while len(keep_p) > 1 and np.linalg.norm(keep_p[0] - keep_p[-1]) <= tol:
-        keep_p.pop()
-        keep_b.pop()
-    return np.array(keep_p), tuple(keep_b)
-
-
-def _meet(ea, eb, tol: float) -> list[np.ndarray]:
-    """Where moved edge ``ea`` ends and ``eb`` starts: one point, or two for a step."""
-    pa, ua, sa = ea[0], ea[1], ea[2]
-    pb, ub, sb = eb[0], eb[1], eb[2]
-    cross = ua[0] * ub[1] - ua[1] * ub[0]
-    if abs(cross) < 1e-9:
-        # collinear: project eb's original start onto both moved lines
-        q = eb[4]
-        qa = pa + ((q - pa) @ ua) * ua
-        qb = pb + ((q - pb) @ ub) * ub
-        return [qb] if abs(sa - sb) <= tol else [qa, qb]
-    s = ((pb - pa)[0] * ub[1] - (pb - pa)[1] * ub[0]) / cross
-    return [pa + s * ua]
 
 
 def compensate(pattern, caliper: float, depths):
@@ -194,7 +126,7 @@ def _check_supported(pattern) -> None:
                            "a corner gusset has; use caliper 0 for this design")
     if any(p.parent is not None and abs(p.fold_angle) >= 179.0 for p in pattern.panels):
         raise CaliperError("board caliper is not yet compensated at flat-folded creases; use caliper 0 for this design")
-    if pattern.closures:
+    if pattern.closure_panels:
         raise CaliperError("board caliper is not yet compensated at closure creases (a corner gusset); "
                            "use caliper 0 for this design")
 
@@ -211,6 +143,10 @@ class _Layout:
         self.closed = [apply(pattern.motions[i], self.pts0[i]) for i in range(len(pattern.panels))]
         solid = pattern.solid
         self.planes = {f: (solid.normal(f), float(solid.normal(f) @ solid.face(f)[0])) for f in solid.names}
+        self.normals = {f: tuple(n.tolist()) for f, (n, _d) in self.planes.items()}  # as floats
+        self.innermost: dict[str, float] = {}  # per face, the level of its innermost board
+        for i, p in enumerate(pattern.panels):
+            self.innermost[p.face] = min(self.innermost.get(p.face, self.level[i]), self.level[i])
         self._edges()
         self._runs()
         self._extensions()
@@ -237,15 +173,18 @@ class _Layout:
                     self.crease_of[(i, k)] = c
         # per edge: its kind ("crease", "slit", "cut" or "inner") and the face g of its box edge f | g
         self.info: list[list[tuple[str, str | None]]] = []
+        corners = np.vstack(self.closed)  # every panel's closed corners, panel after panel
+        near_of = {f: (np.abs(corners @ n - d) <= 10 * self.tol).tolist() for f, (n, d) in self.planes.items()}
+        start = 0
         for i, p in enumerate(pat.panels):
             m = len(p.vertices)
             on_g: list[str | None] = [None] * m
             for g in pat.solid.neighbours(p.face):
-                ng, dg = self.planes[g]
-                near = np.abs(self.closed[i] @ ng - dg) <= 10 * self.tol
-                for kk in np.nonzero(near & np.roll(near, -1))[0].tolist():
-                    if on_g[kk] is None:
+                near = near_of[g][start:start + m]  # which corners lie on g's plane
+                for kk in range(m):
+                    if near[kk] and near[(kk + 1) % m] and on_g[kk] is None:
                         on_g[kk] = g
+            start += m
             row: list[tuple[str, str | None]] = []
             for k in range(m):
                 g = on_g[k]
@@ -261,6 +200,7 @@ class _Layout:
         """Runs: consecutive edges of one panel on one box edge."""
         self.runs: list[tuple[int, list[int], str]] = []  # (panel, edges, face across)
         self.run_of: dict[tuple[int, int], int] = {}
+        self.run_faces: list[set[str]] = [set() for _ in self.info]  # per panel, the faces across its runs
         for i, row in enumerate(self.info):
             m = len(row)
 
@@ -283,6 +223,7 @@ class _Layout:
                 seen.update(ks)
                 self.run_of.update({(i, kk): len(self.runs) for kk in ks})
                 self.runs.append((i, ks, g))
+                self.run_faces[i].add(g)
 
     def _extensions(self) -> None:
         """Rule 2: how far out each run's line lies (``e``) and its crease strip (``w``)."""
@@ -300,17 +241,19 @@ class _Layout:
         by_line: dict[frozenset, list[int]] = {}
         for r, (i, _ks, g) in enumerate(runs):
             by_line.setdefault(frozenset((pat.panels[i].face, g)), []).append(r)
-        spans = [self.closed[i][list(ks) + [(ks[-1] + 1) % len(self.pts0[i])]] for i, ks, _g in runs]
+        closed = [c.tolist() for c in self.closed]
+        # each run's closed end points
+        ends = [(closed[i][ks[0]], closed[i][(ks[-1] + 1) % len(closed[i])]) for i, ks, _g in runs]
 
         def overlap(r: int, s: int) -> bool:
-            a, b = spans[r], spans[s]
-            d = a[-1] - a[0]
-            ell = float(np.linalg.norm(d))
+            (a0, a1), (b0, b1) = ends[r], ends[s]
+            d = (a1[0] - a0[0], a1[1] - a0[1], a1[2] - a0[2])
+            ell = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
             if ell <= self.tol:
                 return False
-            d = d / ell
-            ia = sorted((float(a[0] @ d), float(a[-1] @ d)))
-            ib = sorted((float(b[0] @ d), float(b[-1] @ d)))
+            d = (d[0] / ell, d[1] / ell, d[2] / ell)
+            ia = sorted((dot3(a0, d), dot3(a1, d)))
+            ib = sorted((dot3(b0, d), dot3(b1, d)))
             return min(ia[1], ib[1]) - max(ia[0], ib[0]) > 10 * self.tol
 
         done = {r for r in range(len(runs)) if fixed[r]}
@@ -329,27 +272,36 @@ class _Layout:
 
     def _shifts(self) -> None:
         """How far each edge moves in its panel's plane: to its inside line, and in the flat."""
-        pat, level = self.pattern, self.level
+        pat, level = self.pattern, self.level.tolist()
         self.inner_shift: list[np.ndarray] = []
         self.flat_shift: list[np.ndarray] = []
-        for i, p in enumerate(pat.panels):
-            m = len(p.vertices)
-            s_in, s_fl = np.zeros(m), np.zeros(m)
-            nf = self.planes[p.face][0]
+        todo: list[tuple[int, int, int]] = []  # (panel, edge, run) of every edge on a run
+        mats, flat_out = [], []  # per such edge: its panel's flat -> closed linear part, its flat outward normal
+        for i in range(len(pat.panels)):
+            pts = self.pts0[i].tolist()
+            m = len(pts)
             for k in range(m):
                 r = self.run_of.get((i, k))
                 if r is None:
                     continue
-                g = self.info[i][k][1]
-                assert g is not None
-                ng = self.planes[g][0]
-                a, b = self.pts0[i][k], self.pts0[i][(k + 1) % m]
-                u = (b - a) / np.linalg.norm(b - a)
-                out3 = pat.motions[i][:3, :2] @ np.array([u[1], -u[0]])  # the edge's outward normal, in 3D
-                s_in[k] = float((self.run_e[r] - level[i] * (nf @ ng)) / (ng @ out3))
-                s_fl[k] = s_in[k] + self.run_w[r]
-            self.inner_shift.append(s_in)
-            self.flat_shift.append(s_fl)
+                (ax, ay), (bx, by) = pts[k], pts[(k + 1) % m]
+                ell = math.sqrt((bx - ax) * (bx - ax) + (by - ay) * (by - ay))
+                ux, uy = (bx - ax) / ell, (by - ay) / ell
+                todo.append((i, k, r))
+                mats.append(pat.motions[i][:3, :2])
+                flat_out.append((uy, -ux))
+        # the edges' outward normals in 3D, one 3x2 product each
+        out3 = np.matmul(np.array(mats), np.array(flat_out)[:, :, None])[:, :, 0].tolist() if todo else []
+        s_in = [[0.0] * len(p.vertices) for p in pat.panels]
+        s_fl = [[0.0] * len(p.vertices) for p in pat.panels]
+        for (i, k, r), o in zip(todo, out3):
+            g = self.info[i][k][1]
+            assert g is not None
+            nf, ng = self.normals[pat.panels[i].face], self.normals[g]
+            s_in[i][k] = (self.run_e[r] - level[i] * dot3(nf, ng)) / dot3(ng, o)
+            s_fl[i][k] = s_in[i][k] + self.run_w[r]
+        self.inner_shift = [np.array(x) for x in s_in]
+        self.flat_shift = [np.array(x) for x in s_fl]
 
     def _crease_edge0(self, c: int) -> tuple[int, int]:
         """The zero-thickness crease of child ``c``: its edge index in the parent and in ``c``."""
@@ -363,19 +315,25 @@ class _Layout:
         """Each panel's flat polygon: moved edges, then shifted along the crease tree."""
         pat, t = self.pattern, self.t
         n = len(pat.panels)
-        self.trans = np.zeros((n, 2))
-        self.crease_line: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        trans = [(0.0, 0.0)] * n
+        self.crease_line: dict[int, tuple[tuple[float, float], tuple[float, float]]] = {}  # a point, the direction
         for c, p in enumerate(pat.panels):
             if p.parent is None:
                 continue
             par = p.parent
             kp, kc = self._crease_edge0(c)
-            a, b = self.pts0[par][kp], self.pts0[par][(kp + 1) % len(self.pts0[par])]
-            u = (b - a) / np.linalg.norm(b - a)
-            normal = np.array([u[1], -u[0]])  # out of the parent, into the child
+            m = len(self.pts0[par])
+            (ax, ay), (bx, by) = self.pts0[par][kp].tolist(), self.pts0[par][(kp + 1) % m].tolist()
+            ell = math.sqrt((bx - ax) * (bx - ax) + (by - ay) * (by - ay))
+            ux, uy = (bx - ax) / ell, (by - ay) / ell
+            nx, ny = uy, -ux  # out of the parent, into the child
             w = strip_width(t, p.fold_angle)
-            self.trans[c] = self.trans[par] + (self.inner_shift[par][kp] + self.inner_shift[c][kc] + 2 * w) * normal
-            self.crease_line[c] = ((a + b) / 2 + self.trans[par] + self.flat_shift[par][kp] * normal, u)
+            s = float(self.inner_shift[par][kp] + self.inner_shift[c][kc] + 2 * w)
+            tx, ty = trans[par]
+            trans[c] = (tx + s * nx, ty + s * ny)
+            f = float(self.flat_shift[par][kp])
+            self.crease_line[c] = (((ax + bx) / 2 + tx + f * nx, (ay + by) / 2 + ty + f * ny), (ux, uy))
+        self.trans = np.array(trans, float).reshape(n, 2)
         self.flat_pts, self.flat_bulges = [], []
         for i, p in enumerate(pat.panels):
             q, bl = move_edges(self.pts0[i], p.bulges, self.flat_shift[i], self.tol)
@@ -399,18 +357,20 @@ class _Layout:
         """
         pat = self.pattern
         face = pat.panels[i].face
-        on = {g for (j, _k), r in self.run_of.items() if j == i for g in (self.runs[r][2],)}
+        on = self.run_faces[i]
         m = np.asarray(pat.motions[i], float)
-        nf = self.planes[face][0]
+        nf = self.normals[face]
         for g in pat.solid.neighbours(face):
             if g in on:
                 continue
             ng, dg = self.planes[g]
-            if abs(float(ng @ nf)) > math.cos(math.radians(CLIP_MIN_ANGLE)):
+            ng_f = self.normals[g]
+            cos = dot3(ng_f, nf)
+            if abs(cos) > math.cos(math.radians(CLIP_MIN_ANGLE)):
                 continue
-            across = min((self.level[j] for j, p in enumerate(pat.panels) if p.face == g), default=0.0)
+            across = self.innermost.get(g, 0.0)
             a = m[:3, :2].T @ ng
-            b = float(ng @ m[:3, 3] - dg - across + self.level[i] * (ng @ nf))
+            b = float(dot3(ng_f, m[:3, 3].tolist()) - dg - across + self.level[i] * cos)
             side = q @ a + b
             if side.max() <= 10 * self.tol:
                 continue
@@ -430,6 +390,7 @@ class _Layout:
         the piece beside them (the crease, or a relief slit): their common
         vertex, which no other panel uses, leaves both loops (in place)."""
         pat, tol = self.pattern, self.tol
+        P = V.tolist()
         users: dict[int, int] = {}
         for lp in loops:
             for v in set(lp):
@@ -437,19 +398,19 @@ class _Layout:
         for c, p in enumerate(pat.panels):
             if p.parent is None:
                 continue
-            m0, u0 = self.crease_line[c]
+            line = self._crease_unit_line(c)
             while True:
                 lp, lc = loops[p.parent], loops[c]
                 pe = {frozenset((lp[k], lp[(k + 1) % len(lp)])) for k in range(len(lp))}
                 shared = [(lc[k], lc[(k + 1) % len(lc)]) for k in range(len(lc))
                           if frozenset((lc[k], lc[(k + 1) % len(lc)])) in pe and bulges[c][k] == 0.0
-                          and on_line(V[lc[k]], V[lc[(k + 1) % len(lc)]], m0, m0 + u0, tol)]
+                          and on_unit_line(P[lc[k]], P[lc[(k + 1) % len(lc)]], line, tol)]
                 if len(shared) < 2:
                     break
-                ell = {e: float(np.linalg.norm(V[e[0]] - V[e[1]])) for e in shared}
+                ell = {e: point_distance(P[e[0]], P[e[1]]) for e in shared}
                 keys = {frozenset(e) for e in shared}
                 joint = next((v for e in shared if ell[e] < MIN_KNIFE - tol and not self._knife_goes_on(
-                              V, loops, (c, p.parent), e, m0, u0, keys)
+                              P, loops, (c, p.parent), e, line, keys)
                               for f in shared if f != e for v in e if v in f and users.get(v) == 2), None)
                 if joint is None:
                     break
@@ -459,7 +420,12 @@ class _Layout:
                     del bulges[j][k]
                 users[joint] = 0
 
-    def _knife_goes_on(self, V, loops, pair, e, m0, u0, shared_keys) -> bool:
+    def _crease_unit_line(self, c: int) -> tuple[float, float, float, float]:
+        """The line of child ``c``'s crease in the flat (see :func:`unit_line`)."""
+        (mx, my), (ux, uy) = self.crease_line[c]
+        return unit_line((mx, my), (mx + ux, my + uy))
+
+    def _knife_goes_on(self, P, loops, pair, e, line, shared_keys) -> bool:
         """Does a cut edge of either panel of ``pair`` run on along the crease line
         from an end of piece ``e``? Then the piece is part of a straight knife
         run (which it lengthens) and stays a slit."""
@@ -470,7 +436,7 @@ class _Layout:
                 a, b = lp[k], lp[(k + 1) % m]
                 if frozenset((a, b)) in shared_keys or not ({a, b} & set(e)):
                     continue
-                if on_line(V[a], V[b], m0, m0 + u0, self.tol):
+                if on_unit_line(P[a], P[b], line, self.tol):
                     return True
         return False
 
@@ -479,6 +445,7 @@ class _Layout:
         crease's line), and per panel edge the strip that folds into a bend."""
 
         pat, t, tol = self.pattern, self.t, self.tol
+        P = V.tolist()
         panels = []
         strips: list[list[float]] = [[0.0] * len(lp) for lp in loops]
         for c, p in enumerate(pat.panels):
@@ -486,13 +453,13 @@ class _Layout:
             if p.parent is not None:
                 lp, lc = loops[p.parent], loops[c]
                 pe = {frozenset((lp[k], lp[(k + 1) % len(lp)])): k for k in range(len(lp))}
-                m0, u0 = self.crease_line[c]
+                line = self._crease_unit_line(c)
                 best = None
                 for k in range(len(lc)):
                     a, b = lc[k], lc[(k + 1) % len(lc)]
                     key = frozenset((a, b))
-                    if key in pe and on_line(V[a], V[b], m0, m0 + u0, tol):
-                        ell = float(np.linalg.norm(V[a] - V[b]))
+                    if key in pe and on_unit_line(P[a], P[b], line, tol):
+                        ell = point_distance(P[a], P[b])
                         if best is None or ell > best[0]:
                             best = (ell, pe[key])
                 if best is None:
@@ -501,13 +468,14 @@ class _Layout:
                 kp = best[1]
                 crease = (lp[kp], lp[(kp + 1) % len(lp)])
                 w = strip_width(t, p.fold_angle)
-                ca, cb = V[crease[0]], V[crease[1]]
-                cd = (cb - ca) / math.hypot(*(cb - ca))
+                (cax, cay), (cbx, cby) = P[crease[0]], P[crease[1]]
+                h = math.hypot(cbx - cax, cby - cay)
+                cdx, cdy = (cbx - cax) / h, (cby - cay) / h
                 for j in (c, p.parent):  # every edge of either side on this crease's line folds into the bend
-                    rel = V[loops[j]] - ca
-                    on = np.abs(rel[:, 0] * cd[1] - rel[:, 1] * cd[0]) <= tol
-                    for kk in np.nonzero(on & np.roll(on, -1))[0].tolist():
-                        if bulges[j][kk] == 0.0:
+                    lj = loops[j]
+                    on = [abs((P[v][0] - cax) * cdy - (P[v][1] - cay) * cdx) <= tol for v in lj]
+                    for kk in range(len(lj)):
+                        if on[kk] and on[(kk + 1) % len(lj)] and bulges[j][kk] == 0.0:
                             strips[j][kk] = max(strips[j][kk], w)
             panels.append(replace(p, vertices=tuple(loops[c]), bulges=tuple(bulges[c]), crease=crease))
         return panels, strips
@@ -521,10 +489,11 @@ class _Layout:
         base[:3, 3] = m0[:3, 3] + self.planes[pat.panels[root].face][0] * (self.level[root] + t)
         out: list[np.ndarray] = [np.eye(4)] * len(panels)
         out[root] = base
+        hinged = [c for c, p in enumerate(panels) if p.parent is not None]
+        rot = dict(zip(hinged, _hinges(V, [panels[c] for c in hinged], t / 2)))
         for c, p in enumerate(panels):  # parents come first
             if p.parent is not None:
-                a, b = p.crease
-                out[c] = out[p.parent] @ _hinge(V[a], V[b], p.fold_angle, t / 2)
+                out[c] = out[p.parent] @ rot[c]
         return out
 
 
@@ -550,8 +519,11 @@ def _point_segment(p, a, b) -> float:
     return float(np.linalg.norm(p - (a + s * d)))
 
 
-def _hinge(a, b, angle_deg: float, depth: float) -> np.ndarray:
-    """Rotation by ``angle_deg`` about the flat line a -> b at height -depth."""
-    from cartonist.model.transforms import HingeAxis
-
-    return HingeAxis(a, b, depth).rotations([angle_deg])[0]
+def _hinges(V: np.ndarray, panels, depth: float) -> list[np.ndarray]:
+    """Per panel of ``panels``, the rotation by its fold angle about its crease
+    (a flat line of ``V``) at height -depth (as ``HingeAxis.rotations``), all at once."""
+    if not panels:
+        return []
+    ends = np.array([p.crease for p in panels], int).reshape(-1, 2)
+    dirs, points = hinge_axes(V[ends[:, 0]], V[ends[:, 1]], depth)
+    return list(axes_rotations(dirs, points, np.array([[p.fold_angle for p in panels]], float))[0])

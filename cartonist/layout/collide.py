@@ -28,10 +28,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from cartonist.layout.offset import dot3
+from cartonist.layout.sampled import SampledOutlines, placed_outline
+
 if TYPE_CHECKING:  # pragma: no cover - types only
     from cartonist.layout.folding import FoldSequence
 
-__all__ = ["Collision", "Contact", "collision_scan", "find_collision", "inset", "polygons_overlap"]
+__all__ = ["Collision", "Contact", "collision_scan", "find_collision", "inset", "inset_all", "polygons_overlap"]
 
 
 @dataclass(frozen=True)
@@ -78,7 +81,7 @@ def find_collision(seq: "FoldSequence", samples_per_step: int = 6, corners: bool
     passes wholly through the other, or a corner of one goes through the
     other's face. Panels joined by a crease are not compared.
     """
-    return collision_scan(seq, samples_per_step, corners)[0]
+    return _scan(seq, samples_per_step, corners, False)[0]
 
 
 def collision_scan(seq: "FoldSequence", samples_per_step: int = 6,
@@ -88,6 +91,14 @@ def collision_scan(seq: "FoldSequence", samples_per_step: int = 6,
     ``corners`` adds the test of corners going through faces between samples
     (rules 2); by default it is made for designs of rules 2 and later, so a
     design of rules 1 folds, and chooses its plan, as it always did."""
+    return _scan(seq, samples_per_step, corners, True)
+
+
+def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
+          all_contacts: bool) -> tuple[Collision | None, tuple[Contact, ...]]:
+    """:func:`collision_scan`; without ``all_contacts`` the crossings of a
+    designed pair after its scan are not looked at (they can only be more
+    contacts of that pair, never a collision), so the contacts may be fewer."""
     pat = seq.pattern
     if corners is None:
         corners = pat.design.rules >= 2
@@ -106,21 +117,21 @@ def collision_scan(seq: "FoldSequence", samples_per_step: int = 6,
     eps = 1e-4 * pat.dims.largest
     margin = eps / 4
     layers = seq.layers
-    outlines = [inset(pat.panel_outline(i, 4), eps / 2) for i in range(n)]
+    outlines = inset_all([pat.panel_outline(i, 4) for i in range(n)], eps / 2)
     width = max(len(o) for o in outlines)
     local = np.zeros((n, width, 4))
     for i, o in enumerate(outlines):
-        pad = np.vstack([o, np.repeat(o[-1:], width - len(o), axis=0)])  # repeats change no extremes
-        local[i, :, :2] = pad
+        local[i, :len(o), :2] = o
+        local[i, len(o):, :2] = o[-1]  # repeats change no extremes
         # outward on the face is the panel's own +z, unless it was folded back over
-        flip = 1.0 if float(pat.motions[i][:3, 2] @ pat.solid.normal(pat.panels[i].face)) >= 0 else -1.0
+        flip = 1.0 if dot3(pat.motions[i][:3, 2], pat.solid.normal(pat.panels[i].face)) >= 0 else -1.0
         local[i, :, 2] = -layers[i] * eps * flip
-        local[i, :, 3] = 1.0
+    local[:, :, 3] = 1.0
     related = np.eye(n, dtype=bool)
     for i, p in enumerate(pat.panels):
         if p.parent is not None:
             related[i, p.parent] = related[p.parent, i] = True
-    for _, _, i, j in pat.closures:  # they share a (closure) crease too
+    for i, j in pat.closure_panels:  # they share a (closure) crease too
         related[i, j] = related[j, i] = True
     # samples of step k: its start, interior times and its end (each start
     # repeats the previous end, so side flips across sample gaps are seen)
@@ -128,30 +139,29 @@ def collision_scan(seq: "FoldSequence", samples_per_step: int = 6,
     steps_n = seq.n_steps
     all_ts, mot = seq.samples(samples_per_step)  # (T,), (T, P, 4, 4)
     step_of = np.repeat(np.arange(steps_n), per)
-    world = np.einsum("tpij,pnj->tpni", mot[:, :, :3, :], local)  # (T, P, W, 3)
+    placed = SampledOutlines(mot, local, per, margin)  # outlines placed at the samples, as needed
+    world = placed.world  # (T, P, W, 3)
     normal = mot[:, :, :3, 2]
     origin = world[:, :, 0]
-    lo, hi = world.min(axis=2), world.max(axis=2)
     iu = np.triu_indices(n, 1)
     keep = ~related[iu]
     a_idx, b_idx = iu[0][keep], iu[1][keep]
-    moving = np.zeros((steps_n, n), bool)
-    for k in range(steps_n):
-        moving[k, list(seq.moving(k))] = True
-    active = (moving[:, a_idx] | moving[:, b_idx])[step_of]  # (T, Q)
-    box = (np.minimum(hi[:, a_idx], hi[:, b_idx]) - np.maximum(lo[:, a_idx], lo[:, b_idx]) > -margin).all(axis=2)
+    moving = seq.moving_table  # (steps, P)
+    active_step = moving[:, a_idx] | moving[:, b_idx]  # (steps, Q)
+    active = active_step[step_of]  # (T, Q)
+    # the pairs' bounding boxes meet (only where the pair is active: nothing else is looked at)
+    box = placed.boxes_meet(active_step, a_idx, b_idx, margin)
     same_step = (step_of[:-1] == step_of[1:])[:, None]
     near = box.copy()  # plane sides are needed one sample either side of a box hit
     near[1:] |= box[:-1] & same_step
     near[:-1] |= box[1:] & same_step
     if corners:  # and both samples where the boxes swept between them meet (a corner may pass between samples)
-        lo_s, hi_s = np.minimum(lo[:-1], lo[1:]), np.maximum(hi[:-1], hi[1:])
-        swept = (np.minimum(hi_s[:, a_idx], hi_s[:, b_idx]) - np.maximum(lo_s[:, a_idx], lo_s[:, b_idx])
-                 > -margin).all(axis=2)
-        swept &= same_step & active[1:]
+        swept = placed.boxes_meet(active_step, a_idx, b_idx, margin, span=1)
         near[1:] |= swept
         near[:-1] |= swept
     tt, qq = np.nonzero(near & active)
+    placed.ensure(tt, a_idx[qq])
+    placed.ensure(tt, b_idx[qq])
     shape = box.shape
     amax = np.zeros(shape)
     amin = np.zeros(shape)
@@ -204,6 +214,8 @@ def collision_scan(seq: "FoldSequence", samples_per_step: int = 6,
         k = int(step_of[t])
         if kind == 2:  # a designed pair whose parts outside their zones cross
             found = True
+        elif not all_contacts and q in scanned:
+            continue  # a designed pair already scanned: its crossings are contacts
         else:
             na, nb = len(outlines[a]), len(outlines[b])
             sliver = 8 * eps * max(1, abs(layers[a]), abs(layers[b]))
@@ -252,6 +264,7 @@ class _Designed:
         self.layers = layers
         self._zones = None
         self._accept: dict[tuple[int, int], list] = {}
+        self._fine: dict[tuple[float, float], np.ndarray] = {}
 
     @property
     def zones(self):
@@ -286,29 +299,16 @@ class _Designed:
             parts = [r for poly in parts for r in z.outside(poly)]
         return parts
 
-    def _chain(self, i: int, times: np.ndarray) -> np.ndarray:
-        """Panel ``i``'s motions (K, 4, 4) at fold times ``times``, composed along its creases."""
-        from cartonist.model.transforms import HingeAxis
-
-        pat = self.pat
-        chain = []
-        q: int | None = i
-        while q is not None:
-            chain.append(q)
-            q = pat.panels[q].parent
-        angles = self.seq.angles_at(times)
-        out = np.repeat(np.asarray(pat.motions[pat.root])[None], len(times), axis=0)
-        v = pat.vertices
-        depth = getattr(pat, "hinge_depth", 0.0)
-        for j in reversed(chain[:-1]):
-            a, b = pat.panels[j].crease
-            axis = HingeAxis(v[a], v[b], depth) if depth else HingeAxis(v[a], v[b])
-            out = out @ axis.rotations(angles[:, j])
-        return out
+    def _refined_motions(self, t0: float, t1: float) -> np.ndarray:
+        """Every panel's motions (REFINE + 1, P, 4, 4) at the fine samples
+        between fold times ``t0`` and ``t1`` (cached: several pairs may need them)."""
+        key = (float(t0), float(t1))
+        if key not in self._fine:
+            self._fine[key] = self.seq.motions_at(np.linspace(t0, t1, self.REFINE + 1))
+        return self._fine[key]
 
     def _world(self, poly: np.ndarray, i: int, ts: np.ndarray) -> np.ndarray:
-        h = np.column_stack([poly, np.full(len(poly), self.z[i]), np.ones(len(poly))])
-        return np.einsum("tij,nj->tni", self.mot[ts, i, :3, :], h)
+        return placed_outline(self.mot[ts, i, :3, :], poly, self.z[i])
 
     def scan(self, a: int, b: int, active: np.ndarray) -> int | None:
         """The first sample at which ``a`` less its zones crosses ``b``, or ``a``
@@ -374,15 +374,10 @@ class _Designed:
         fold times ``t0`` and ``t1``? Sampled finely enough that the chord of a
         corner's arc between sub-samples stands for the arc (a crossing found on
         the samples' chords alone may be a chord's error)."""
-        times = np.linspace(t0, t1, self.REFINE + 1)
-        mot = {i: self._chain(i, times) for i in (a, b)}
-
-        def world(poly, i):
-            h = np.column_stack([poly, np.full(len(poly), self.z[i]), np.ones(len(poly))])
-            return np.einsum("tij,nj->tni", mot[i][:, :3, :], h)
-
-        wa, wb = world(pa, a), world(pb, b)
-        na, nb = mot[a][:, :3, 2], mot[b][:, :3, 2]
+        fine = self._refined_motions(t0, t1)
+        ma, mb = fine[:, a, :3, :], fine[:, b, :3, :]
+        wa, wb = placed_outline(ma, pa, self.z[a]), placed_outline(mb, pb, self.z[b])
+        na, nb = ma[:, :, 2], mb[:, :, 2]
         da = np.einsum("tnc,tc->tn", wa - wb[:, :1], nb)
         db = np.einsum("tnc,tc->tn", wb - wa[:, :1], na)
         m = self.margin
@@ -411,26 +406,63 @@ def _corners_through(world, d, tt, jj, pj, p_idx, q_idx, normal, margin) -> np.n
 def _chords_inside(p0, p1, d0, d1, q, n, margin) -> np.ndarray:
     """Per row: did a corner of P, from ``p0`` to ``p1`` (R, W, 3), with
     distances ``d0``, ``d1`` to Q's plane, cross it inside polygon Q (R, Wq, 3,
-    normal ``n``)? The crossing point is interpolated along the corner's chord."""
+    normal ``n``)? The crossing point is interpolated along the corner's chord.
+
+    Only the corners that crossed the plane are tested (each on its own, so
+    which others crossed changes nothing)."""
     went = ((d0 > margin) & (d1 < -margin)) | ((d0 < -margin) & (d1 > margin))
-    w = np.where(went, d0 / np.where(went, d0 - d1, 1.0), 0.0)[..., None]
-    cross = p0 + (p1 - p0) * w
-    e1 = q[:, 1] - q[:, 0]
-    e1 = e1 - (e1 * n).sum(axis=1)[:, None] * n
+    out = np.zeros(len(went), bool)
+    rr, pp = np.nonzero(went)  # the corners that went through the plane
+    if not len(rr):
+        return out
+    first = np.ones(len(rr), bool)  # rr comes sorted: its rows, and each corner's
+    first[1:] = rr[1:] != rr[:-1]
+    rows, inv = rr[first], np.cumsum(first) - 1
+    c0, c1 = d0[rr, pp], d1[rr, pp]
+    w = (c0 / (c0 - c1))[:, None]
+    a, b = p0[rr, pp], p1[rr, pp]
+    cross = a + (b - a) * w
+    qs, ns = q[rows], n[rows]
+    e1 = qs[:, 1] - qs[:, 0]
+    e1 = e1 - (e1 * ns).sum(axis=1)[:, None] * ns
     norm = np.linalg.norm(e1, axis=1)
     e1 = e1 / np.where(norm > 0, norm, 1.0)[:, None]
-    e2 = np.cross(n, e1)
-    rel_p = cross - q[:, :1]
-    rel_q = q - q[:, :1]
-    px, py = (rel_p * e1[:, None]).sum(axis=2), (rel_p * e2[:, None]).sum(axis=2)  # (R, W)
-    qx, qy = (rel_q * e1[:, None]).sum(axis=2), (rel_q * e2[:, None]).sum(axis=2)
-    qx1, qy1 = np.roll(qx, -1, axis=1), np.roll(qy, -1, axis=1)
-    y = py[:, :, None]
-    cond = (qy[:, None, :] > y) != (qy1[:, None, :] > y)  # (R, Wp, Wq)
+    e2 = np.empty_like(e1)  # n x e1, as np.cross computes it
+    e2[:, 0] = ns[:, 1] * e1[:, 2] - ns[:, 2] * e1[:, 1]
+    e2[:, 1] = ns[:, 2] * e1[:, 0] - ns[:, 0] * e1[:, 2]
+    e2[:, 2] = ns[:, 0] * e1[:, 1] - ns[:, 1] * e1[:, 0]
+    rel_q = qs - qs[:, :1]
+    qx, qy = (rel_q * e1[:, None]).sum(axis=2), (rel_q * e2[:, None]).sum(axis=2)  # (rows, Wq)
+    qx1 = np.concatenate([qx[:, 1:], qx[:, :1]], axis=1)  # each edge's end
+    qy1 = np.concatenate([qy[:, 1:], qy[:, :1]], axis=1)
+    rel_p = cross - qs[inv, 0]
+    px, py = (rel_p * e1[inv]).sum(axis=1), (rel_p * e2[inv]).sum(axis=1)  # per corner
+    y = py[:, None]
+    qx, qy, qx1, qy1 = qx[inv], qy[inv], qx1[inv], qy1[inv]
+    cond = (qy > y) != (qy1 > y)  # (corners, Wq)
     with np.errstate(divide="ignore", invalid="ignore"):
-        xc = qx[:, None, :] + (y - qy[:, None, :]) * (qx1 - qx)[:, None, :] / (qy1 - qy)[:, None, :]
-    inside = (cond & (px[:, :, None] < xc)).sum(axis=2) % 2 == 1
-    return (inside & went).any(axis=1)
+        xc = qx + (y - qy) * (qx1 - qx) / (qy1 - qy)
+    inside = (cond & (px[:, None] < xc)).sum(axis=1) % 2 == 1
+    out[rr[inside]] = True
+    return out
+
+
+def inset_all(outlines: list[np.ndarray], d: float) -> list[np.ndarray]:
+    """:func:`inset` of every polygon of ``outlines``, all at once (the same to the bit)."""
+    sizes = [len(o) for o in outlines]
+    pts = np.vstack(outlines)
+    start = np.repeat(np.cumsum([0] + sizes[:-1]), sizes)
+    k = np.arange(len(pts)) - start
+    size = np.repeat(sizes, sizes)
+    e = pts[start + (k + 1) % size] - pts
+    e /= np.sqrt((e * e).sum(axis=1))[:, None]
+    n_in = np.empty_like(e)  # left normals: inward for CCW
+    n_in[:, 0], n_in[:, 1] = -e[:, 1], e[:, 0]
+    n_prev = n_in[start + (k - 1) % size]
+    denom = 1.0 + (n_in * n_prev).sum(axis=1)
+    denom = np.maximum(denom, 0.2)  # limit the miter at sharp corners
+    out = pts + d * (n_in + n_prev) / denom[:, None]
+    return np.split(out, np.cumsum(sizes)[:-1])
 
 
 def inset(pts: np.ndarray, d: float) -> np.ndarray:

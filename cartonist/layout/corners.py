@@ -19,7 +19,6 @@ before a :class:`~cartonist.layout.pattern.Pattern` is made of them.
 from __future__ import annotations
 
 import math
-from collections import Counter
 
 import numpy as np
 
@@ -29,58 +28,86 @@ __all__ = ["chamfer_slivers", "short_runs"]
 def short_runs(loops, bulges, V: np.ndarray, min_knife: float, tol: float):
     """Straight runs of boundary edges shorter than ``min_knife``: ``(panel, k0, k1, length)``,
     the run being edges ``k0 .. k1`` (inclusive, cyclic) of that panel's loop."""
-    sizes = [len(lp) for lp in loops]
-    start = np.array([v for lp in loops for v in lp])
-    base = np.repeat(np.cumsum([0] + sizes[:-1]), sizes)
-    local = np.arange(len(start)) - base
-    size = np.repeat(sizes, sizes)
-    nxt = base + (local + 1) % size  # the next edge of the same loop
-    end = start[nxt]
-    lo, hi = np.minimum(start, end), np.maximum(start, end)
-    key = lo * (len(V) + 1) + hi
-    _, inv, counts = np.unique(key, return_inverse=True, return_counts=True)
-    straight = np.array([b == 0.0 for bl in bulges for b in bl])
-    bnd = (counts[inv] == 1) & straight
-    d = V[end] - V[start]
-    ell = np.hypot(d[:, 0], d[:, 1])
-    dn = d[nxt]
-    cross = d[:, 0] * dn[:, 1] - d[:, 1] * dn[:, 0]
-    cont = bnd & bnd[nxt] & (np.abs(cross) <= tol * (ell + ell[nxt])) & ((d * dn).sum(axis=1) > 0)
-    prev = np.empty_like(nxt)
-    prev[nxt] = np.arange(len(nxt))
+    edges = _Index(loops).edges
+    verts = [tuple(v) for v in np.asarray(V, float).tolist()]
+    lengths: dict[tuple[int, int], float] = {}
+    return [r for i in range(len(loops))
+            for r in _loop_runs(i, loops[i], bulges[i], verts, edges, lengths, min_knife, tol)]
+
+
+def _loop_runs(i: int, lp: list[int], bl: list[float], verts: list[tuple[float, float]], edges,
+               lengths: dict[tuple[int, int], float], min_knife: float, tol: float) -> list[tuple[int, int, int, float]]:
+    """:func:`short_runs` of loop ``i`` alone; ``edges`` lists the loops having
+    each edge (an edge had once is a boundary edge, a cut), ``lengths`` keeps
+    the edges' lengths (``np.hypot``'s) by their vertices."""
+    m = len(lp)
+    nxt = lp[1:] + lp[:1]
+    bnd = [False] * m  # straight boundary edges, with their vectors and lengths
+    d: list[tuple[float, float]] = [(0.0, 0.0)] * m
+    ell = [0.0] * m
+    for k in range(m):
+        a, b = lp[k], nxt[k]
+        if bl[k] != 0.0 or len(edges.get((a, b) if a < b else (b, a), ())) != 1:
+            continue
+        bnd[k] = True
+        (ax, ay), (bx, by) = verts[a], verts[b]
+        d[k] = (bx - ax, by - ay)
+        e = lengths.get((a, b))
+        if e is None:
+            e = lengths[(a, b)] = float(np.hypot(bx - ax, by - ay))
+        ell[k] = e
+    if not any(bnd[k] and ell[k] < min_knife - tol for k in range(m)):
+        return []
+    cont = [False] * m  # edge k runs on straight into edge k + 1, both boundary
+    for k in range(m):
+        n = (k + 1) % m
+        if bnd[k] and bnd[n]:
+            (dx, dy), (ex, ey) = d[k], d[n]
+            cont[k] = abs(dx * ey - dy * ex) <= tol * (ell[k] + ell[n]) and dx * ex + dy * ey > 0
     out = []
     seen: set[int] = set()
-    for e in np.nonzero(bnd & (ell < min_knife - tol))[0]:
-        e0 = int(e)
-        while cont[prev[e0]] and prev[e0] != e:
-            e0 = int(prev[e0])
+    for k in range(m):
+        if not (bnd[k] and ell[k] < min_knife - tol):
+            continue
+        e0 = k
+        while cont[(e0 - 1) % m] and (e0 - 1) % m != k:
+            e0 = (e0 - 1) % m
         if e0 in seen:
             continue
         seen.add(e0)
         e1 = e0
-        while cont[e1] and nxt[e1] != e0:
-            e1 = int(nxt[e1])
-        total = float(np.hypot(*(V[end[e1]] - V[start[e0]])))
+        while cont[e1] and (e1 + 1) % m != e0:
+            e1 = (e1 + 1) % m
+        pa, pb = verts[lp[e0]], verts[lp[(e1 + 1) % m]]
+        total = float(np.hypot(pb[0] - pa[0], pb[1] - pa[1]))
         if total < min_knife - tol:
-            i = int(np.searchsorted(np.cumsum(sizes), e0, side="right"))
-            out.append((i, int(local[e0]), int(local[e1]), total))
+            out.append((i, e0, e1, total))
     return out
 
 
 def chamfer_slivers(loops: list[list[int]], bulges: list[list[float]], V: np.ndarray, min_knife: float,
                     tol: float, max_rounds: int = 20) -> tuple[list[list[int]], list[list[float]], np.ndarray]:
-    """The loops with every short boundary run chamfered away where possible (see the module doc)."""
+    """The loops with every short boundary run chamfered away where possible (see the module doc).
+
+    Each round chamfers the shortest runs first, one per loop; a loop a chamfer
+    changed is looked at again in the next round (only those: a chamfer adds
+    vertices and changes no other loop's edges, so the others' runs stay)."""
     loops = [list(lp) for lp in loops]
     bulges = [list(b) for b in bulges]
-    verts = [np.asarray(v, float) for v in V]
+    verts = [tuple(v) for v in np.asarray(V, float).tolist()]
     failed: set[tuple] = set()
+    index = _Index(loops)
+    per_loop: list[list[tuple[int, int, int, float]]] = [[] for _ in loops]
+    stale = set(range(len(loops)))
+    lengths: dict[tuple[int, int], float] = {}
     for _ in range(max_rounds):
-        Varr = np.array(verts)
-        runs = [r for r in short_runs(loops, bulges, Varr, min_knife, tol) if _key(loops, r) not in failed]
+        index.refresh()
+        for i in stale:
+            per_loop[i] = _loop_runs(i, loops[i], bulges[i], verts, index.edges, lengths, min_knife, tol)
+        runs = [r for rs in per_loop for r in rs if _key(loops, r) not in failed]
         if not runs:
             break
         touched: set[int] = set()
-        index = _Index(loops)
         for r in sorted(runs, key=lambda r: r[3]):
             i, k0, k1 = r[0], r[1], r[2]
             if i in touched:
@@ -92,6 +119,7 @@ def chamfer_slivers(loops: list[list[int]], bulges: list[list[float]], V: np.nda
                 index.dirty |= touched
             else:
                 failed.add(_key(loops, r))
+        stale = touched
     return loops, bulges, np.array(verts)
 
 
@@ -101,37 +129,61 @@ def _key(loops, r) -> tuple:
     return (i, lp[k0], lp[(k1 + 1) % len(lp)])
 
 
+def _edge_key(a: int, b: int) -> tuple[int, int]:
+    """The key of the edge between vertices ``a`` and ``b``, either way round."""
+    return (a, b) if a < b else (b, a)
+
+
 class _Index:
     """How many loops use each vertex, and which loops have each edge, for the
-    loops as they were made, corrected for the ``dirty`` loops changed since."""
+    loops as they were when last refreshed, corrected for the ``dirty`` loops
+    changed since."""
 
     def __init__(self, loops) -> None:
         self.loops = loops
-        self.sets = [set(lp) for lp in loops]
-        self.users: Counter = Counter(v for st in self.sets for v in st)
-        self.edges: dict[frozenset, list[int]] = {}
-        self.dirty: set[int] = set()
-        for j, lp in enumerate(loops):
+        self.sets: list[set[int]] = [set() for _ in loops]
+        self.keys: list[list[tuple[int, int]]] = [[] for _ in loops]  # each loop's edges as indexed
+        self.users: dict[int, int] = {}
+        self.edges: dict[tuple[int, int], list[int]] = {}  # the loops having each edge (once per time)
+        self.dirty: set[int] = set(range(len(loops)))
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Index the dirty loops as they are now (none is dirty after)."""
+        users, edges = self.users, self.edges
+        for j in sorted(self.dirty):
+            for v in self.sets[j]:
+                users[v] -= 1
+            for key in self.keys[j]:
+                edges[key].remove(j)
+            lp = self.loops[j]
             m = len(lp)
-            for k in range(m):
-                self.edges.setdefault(frozenset((lp[k], lp[(k + 1) % m])), []).append(j)
+            self.sets[j] = set(lp)
+            for v in self.sets[j]:
+                users[v] = users.get(v, 0) + 1
+            self.keys[j] = [_edge_key(lp[k], lp[(k + 1) % m]) for k in range(m)]
+            for key in self.keys[j]:
+                edges.setdefault(key, []).append(j)
+        self.dirty = set()
 
     def count(self, v: int) -> int:
         """How many loops use vertex ``v`` now."""
-        n = self.users[v]
+        n = self.users.get(v, 0)
         for j in self.dirty:
             n += (v in self.loops[j]) - (v in self.sets[j])
         return n
 
     def sharing(self, a: int, b: int, i: int) -> list[int]:
         """The loops other than ``i`` that have the edge ``a-b`` now."""
-        out = [j for j in self.edges.get(frozenset((a, b)), ()) if j != i and j not in self.dirty]
+        out = [j for j in self.edges.get(_edge_key(a, b), ()) if j != i and j not in self.dirty]
         out += [j for j in sorted(self.dirty) if j != i and _has_edge(self.loops[j], a, b)]
         return sorted(out)
 
 
 def _chamfer(loops, bulges, verts, i: int, k0: int, k1: int, min_knife: float, tol: float,
              index: _Index | None = None) -> bool:
+    """Chamfer the run of edges ``k0 .. k1`` of loop ``i`` (see the module doc), if
+    it can be done; ``verts`` is a list of ``(x, y)`` the new corner is appended to."""
     lp = loops[i]
     m = len(lp)
     index = index if index is not None else _Index(loops)
@@ -146,8 +198,8 @@ def _chamfer(loops, bulges, verts, i: int, k0: int, k1: int, min_knife: float, t
         if bulges[i][adj_k] != 0.0:
             continue
         pa, pb, pf = verts[corner], verts[a2], verts[far]
-        ell = float(np.linalg.norm(pb - pa))
-        u = (pb - pa) / ell
+        ell = _norm(pb[0] - pa[0], pb[1] - pa[1])
+        u = ((pb[0] - pa[0]) / ell, (pb[1] - pa[1]) / ell)
         c = _reach(pa, u, pf, min_knife)
         if c is None or c >= ell - tol:
             continue
@@ -156,10 +208,11 @@ def _chamfer(loops, bulges, verts, i: int, k0: int, k1: int, min_knife: float, t
         j = (adj_k + 1) % m if forward else adj_k
         for _ in range(m):
             nj = (j + step) % m
-            d = verts[lp[nj]] - verts[lp[j]]
-            if np.linalg.norm(d) <= tol or abs(d[0] * u[1] - d[1] * u[0]) > tol or d @ u <= 0:
+            q1, q0 = verts[lp[nj]], verts[lp[j]]
+            dx, dy = q1[0] - q0[0], q1[1] - q0[1]
+            if _norm(dx, dy) <= tol or abs(dx * u[1] - dy * u[0]) > tol or dx * u[0] + dy * u[1] <= 0:
                 break
-            reach += float(np.linalg.norm(d))
+            reach += _norm(dx, dy)
             j = nj
         if reach - c < min_knife - tol:
             continue
@@ -167,7 +220,7 @@ def _chamfer(loops, bulges, verts, i: int, k0: int, k1: int, min_knife: float, t
         if users(corner) > 1 + len(adj_shared) or (users(corner) > 1 and not adj_shared):
             continue  # the corner is a vertex of other panels as well: leave it
         f = len(verts)
-        verts.append(pa + c * u)
+        verts.append((pa[0] + c * u[0], pa[1] + c * u[1]))
         # the panel: drop the run's inner vertices and the corner, insert f
         drop = set(inner) | {corner}
         new_lp, new_b = [], []
@@ -197,17 +250,28 @@ def _chamfer(loops, bulges, verts, i: int, k0: int, k1: int, min_knife: float, t
     return False
 
 
+def _norm(dx: float, dy: float) -> float:
+    """``|(dx, dy)|`` as ``np.linalg.norm`` computes it (to the bit)."""
+    return math.sqrt(dx * dx + dy * dy)
+
+
 def _has_edge(lp, a: int, b: int) -> bool:
+    if a not in lp or b not in lp:
+        return False
     m = len(lp)
-    return any({lp[k], lp[(k + 1) % m]} == {a, b} for k in range(m))
+    for k in range(m):
+        x, y = lp[k], lp[(k + 1) % m]
+        if (x == a and y == b) or (x == b and y == a):
+            return True
+    return False
 
 
-def _reach(pa: np.ndarray, u: np.ndarray, pf: np.ndarray, min_knife: float) -> float | None:
+def _reach(pa, u, pf, min_knife: float) -> float | None:
     """The smallest c >= min_knife with |pa + c u - pf| >= min_knife."""
-    w = pa - pf
+    wx, wy = pa[0] - pf[0], pa[1] - pf[1]
     # |w + c u|^2 = c^2 + 2 c (w.u) + |w|^2 >= k^2
-    b = float(w @ u)
-    disc = b * b - (float(w @ w) - min_knife ** 2)
+    b = wx * u[0] + wy * u[1]
+    disc = b * b - ((wx * wx + wy * wy) - min_knife ** 2)
     c = min_knife
     if disc > 0:
         c = max(c, -b + math.sqrt(disc))

@@ -21,7 +21,7 @@ import numpy as np
 from cartonist.errors import CartonistError
 from cartonist.layout.pattern import Pattern
 from cartonist.layout.plan import FoldStep
-from cartonist.model.transforms import HingeAxis
+from cartonist.model.transforms import axes_rotations, hinge_axes
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,11 +105,23 @@ class FoldSequence:
 
     # -- motions ---------------------------------------------------------
     @cached_property
-    def _hinges(self):
+    def _tree(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+        """The creased panels (indices), their hinge axes (directions and points:
+        each crease at the board's mid-plane) and, generation by generation
+        from the root's children, the panels and their parents."""
+        panels = self.pattern.panels
+        hinged = [i for i, p in enumerate(panels) if p.parent is not None]
         v = self.pattern.vertices
-        depth = self.pattern.hinge_depth
-        return [None if p.crease is None else HingeAxis(v[p.crease[0]], v[p.crease[1]], depth)
-                for p in self.pattern.panels]
+        ends = np.array([panels[i].crease for i in hinged], int).reshape(-1, 2)
+        dirs, points = hinge_axes(v[ends[:, 0]], v[ends[:, 1]], self.pattern.hinge_depth)
+        gen: dict[int, int] = {}
+        levels: dict[int, list[int]] = {}
+        for i, p in enumerate(panels):  # parents first
+            gen[i] = 0 if p.parent is None else gen[p.parent] + 1
+            if p.parent is not None:
+                levels.setdefault(gen[i], []).append(i)
+        order = [(np.array(levels[g]), np.array([panels[i].parent for i in levels[g]])) for g in sorted(levels)]
+        return np.array(hinged, int), dirs, points, order
 
     def motions_at(self, ts, frame: str = "box") -> np.ndarray:
         """Motions (K, P, 4, 4) of every panel at each time in ``ts``.
@@ -118,6 +130,10 @@ class FoldSequence:
         around it (``state_at(n_steps)`` is the closed carton of the audit).
         ``frame="flat"``: the same motion seen from the flat pattern's frame, so
         ``t = 0`` is the identity for every panel.
+
+        Each panel's motion is its parent's times the rotation about its own
+        crease; all creases turn at once, one generation of the panel tree
+        after another.
         """
         ts = np.atleast_1d(np.asarray(ts, float))
         ang = self.angles_at(ts) if np.ndim(ts) else self.angles_at(ts)[None]
@@ -128,11 +144,13 @@ class FoldSequence:
         base = self.pattern.motions[root] if frame == "box" else np.eye(4)
         if frame not in ("box", "flat"):
             raise CartonistError("frame must be 'box' or 'flat'")
-        for i, p in enumerate(panels):  # panels are stored parents first
-            if p.parent is None:
-                out[:, i] = base
-                continue
-            out[:, i] = out[:, p.parent] @ self._hinges[i].rotations(ang[:, i])
+        out[:, root] = base
+        hinged, dirs, points, order = self._tree
+        if len(hinged):
+            rot = np.empty_like(out)
+            rot[:, hinged] = axes_rotations(dirs, points, ang[:, hinged])
+            for kids, parents in order:
+                out[:, kids] = out[:, parents] @ rot[:, kids]
         return out
 
     def samples(self, per_step: int = 6) -> tuple[np.ndarray, np.ndarray]:
@@ -140,10 +158,22 @@ class FoldSequence:
         and the motions there, shape (T, P, 4, 4). Cached."""
         cache = self._sample_cache
         if per_step not in cache:
-            frac = np.arange(0, per_step + 2) / (per_step + 1)
-            ts = (np.arange(self.n_steps)[:, None] + frac[None]).ravel()
+            ts = self._sample_times(per_step)
             cache[per_step] = (ts, self.motions_at(ts) if len(ts) else np.zeros((0, len(self.pattern.panels), 4, 4)))
         return cache[per_step]
+
+    def _sample_times(self, per_step: int) -> np.ndarray:
+        frac = np.arange(0, per_step + 2) / (per_step + 1)
+        return (np.arange(self.n_steps)[:, None] + frac[None]).ravel()
+
+    def sample_motions(self, per_step: int, index) -> np.ndarray:
+        """The motions (len(index), P, 4, 4) at samples ``index`` of
+        :meth:`samples`, the same to the bit, without computing the others
+        when those are not cached yet."""
+        index = np.asarray(index, int)
+        if per_step in self._sample_cache:
+            return self._sample_cache[per_step][1][index]
+        return self.motions_at(self._sample_times(per_step)[index])
 
     @cached_property
     def _sample_cache(self) -> dict:
@@ -158,15 +188,21 @@ class FoldSequence:
         """Panels whose pose changes during ``step`` (rotating or riding)."""
         if isinstance(step, bool) or not isinstance(step, numbers.Integral) or not 0 <= step < self.n_steps:
             raise CartonistError(f"step must be an index in [0, {self.n_steps}), got {step!r}")
-        turning = set(self.steps[step].panels)
-        out = set()
-        for i, _p in enumerate(self.pattern.panels):
-            q: int | None = i
-            while q is not None:
-                if q in turning:
-                    out.add(i)
-                    break
-                q = self.pattern.panels[q].parent
+        return set(np.nonzero(self.moving_table[step])[0].tolist())
+
+    @cached_property
+    def moving_table(self) -> np.ndarray:
+        """Per step (rows) and panel (columns): does the panel's pose change in
+        that step (see :meth:`moving`)? Read-only."""
+        panels = self.pattern.panels
+        out = np.zeros((self.n_steps, len(panels)), bool)
+        for k, st in enumerate(self.steps):
+            turning = set(st.panels)
+            row = [False] * len(panels)
+            for i, p in enumerate(panels):  # parents first: a panel rides with its parent
+                row[i] = i in turning or (p.parent is not None and row[p.parent])
+            out[k] = row
+        out.setflags(write=False)
         return out
 
     # -- stacking --------------------------------------------------------

@@ -10,17 +10,18 @@ from cartonist.layout.pattern import Pattern
 def candidate_pairs(pattern: Pattern) -> list[tuple[int, int]]:
     """Panel pairs whose flat bounding boxes overlap with positive area."""
     tol = pattern.tol
-    boxes = np.array([
-        (*pts.min(axis=0), *pts.max(axis=0))
-        for pts in (pattern.panel_outline(i, 4) for i in range(len(pattern.panels)))
-    ])
-    n = len(boxes)
-    lo_x, lo_y, hi_x, hi_y = boxes.T
+    n = len(pattern.panels)
+    if not n:
+        return []
+    outlines = [pattern.panel_outline(i, 4) for i in range(n)]
+    starts = np.cumsum([0] + [len(o) for o in outlines[:-1]])
+    pts = np.vstack(outlines)
+    (lo_x, lo_y), (hi_x, hi_y) = np.minimum.reduceat(pts, starts).T, np.maximum.reduceat(pts, starts).T
     ox = np.minimum(hi_x[:, None], hi_x[None, :]) - np.maximum(lo_x[:, None], lo_x[None, :])
     oy = np.minimum(hi_y[:, None], hi_y[None, :]) - np.maximum(lo_y[:, None], lo_y[None, :])
     hit = (ox > tol) & (oy > tol)
     ii, jj = np.nonzero(np.triu(hit, 1))
-    return list(zip(ii.tolist(), jj.tolist())) if n else []
+    return list(zip(ii.tolist(), jj.tolist()))
 
 
 def flat_overlaps(pattern: Pattern) -> list[tuple[int, int, float]]:

@@ -18,18 +18,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.linalg import spsolve
 
 from cartonist.design.design import Design
+from cartonist.layout.poisson import solve_positions
 from cartonist.model.box import Dims
 from cartonist.model.frozen import frozen
 from cartonist.model.outline import outline_area, sample_outline
-from cartonist.model.transforms import apply, hinge_rotation
+from cartonist.model.transforms import apply, axes_rotations, hinge_axes, hinge_rotation
 
 
 @dataclass(frozen=True)
@@ -261,6 +260,26 @@ class Pattern:
         return tuple((a, b, i, j) for a, b, kind, _, i, j in self.edges
                      if j >= 0 and kind in "MV" and self.panels[i].parent != j and self.panels[j].parent != i)
 
+    @cached_property
+    def closure_panels(self) -> tuple[tuple[int, int], ...]:
+        """``(panel, other_panel)`` of each of :attr:`closures`, in order, found
+        without their fold angles: an edge two panels share that is no crease
+        or slit between a panel and its parent is one."""
+        first: dict[tuple[int, int], int] = {}
+        last: dict[tuple[int, int], int] = {}
+        for i, p in enumerate(self.panels):
+            n = len(p.vertices)
+            for k in range(n):
+                a, b = p.vertices[k], p.vertices[(k + 1) % n]
+                key = (a, b) if a < b else (b, a)
+                if key in first:
+                    last[key] = i
+                else:
+                    first[key] = i
+        panels = self.panels
+        return tuple((i, last[key]) for key, i in first.items()
+                     if key in last and panels[i].parent != last[key] and panels[last[key]].parent != i)
+
     def crease_segments(self) -> np.ndarray:
         """Flat crease segments, shape (k, 2, 2)."""
         segs = [(self.vertices[a], self.vertices[b]) for a, b, kind, *_ in self.edges if kind in "MV"]
@@ -355,22 +374,7 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
                 order.append(g)
     if len(order) != len(trunk):
         raise AssertionError("the crease tree does not reach every face")  # validated earlier
-    unfold: dict[str, np.ndarray] = {}  # face -> flat corners (before the solve)
-    motion0: dict[str, np.ndarray] = {}
-    for f in order:
-        p = parent_face[f]
-        if p is None:
-            unfold[f] = solid.polygon_2d(f)
-            motion0[f] = _frame_motion(solid, f, unfold[f][0])
-            continue
-        i = solid.edge_index(p, f)
-        fp = unfold[p]
-        a, b = fp[i], fp[(i + 1) % len(fp)]
-        m = motion0[p] @ hinge_rotation(a, b, solid.fold_angle(p, f))
-        motion0[f] = m
-        inv = np.linalg.inv(m)
-        local = (solid.face(f) - m[:3, 3]) @ inv[:3, :3].T
-        unfold[f] = local[:, :2]
+    unfold = dict(_unfolded(solid, tuple((f, parent_face[f]) for f in order)))  # face -> flat corners
 
     # 2. vertex identities: corners, merged across creases
     vid: dict[tuple[str, int], int] = {}
@@ -404,7 +408,7 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
             fh = unfold[host]
             kk = len(fh)
             ea, eb = fh[k], fh[(k + 1) % kk]
-            ell = float(np.linalg.norm(eb - ea))
+            ell = math.sqrt((eb[0] - ea[0]) * (eb[0] - ea[0]) + (eb[1] - ea[1]) * (eb[1] - ea[1]))  # |eb - ea|
             xa = (ea - eb) / ell  # frame x: from the edge's end corner to its start
             r_local = np.column_stack([xa, [-xa[1], xa[0]]])  # host-edge frame -> flat
             ids: list[int] = []
@@ -437,8 +441,9 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
                     ids[k_shared] = shared
             pts = np.array(spec.outline.points)
             n = len(ids)
-            for e in range(n):
-                vectors.append((ids[e], ids[(e + 1) % n], r_local @ (pts[(e + 1) % n] - pts[e])))
+            steps = np.matmul(np.broadcast_to(r_local, (n, 2, 2)), (pts[[*range(1, n), 0]] - pts)[:, :, None])
+            for e in range(n):  # each edge's vector in the flat (one 2x2 product each, as r_local @ v)
+                vectors.append((ids[e], ids[(e + 1) % n], steps[e, :, 0]))
 
             def find(xv, spec=spec, ids=ids):
                 best = min((abs(x - xv), i) for (x, y), i in zip(spec.outline.points, ids) if abs(y) <= tol)
@@ -462,7 +467,7 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
         loop: list[int] = []
         for k in range(kf):
             a, b = fc[k], fc[(k + 1) % kf]
-            ell = float(np.linalg.norm(b - a))
+            ell = math.sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]))  # |b - a|
             d = (b - a) / ell
             stops = [(0.0, vid[(f, k)])] + sorted(edge_points.get((f, k), [])) + [(ell, vid[(f, (k + 1) % kf)])]
             for (l0, i0), (l1, i1) in zip(stops, stops[1:]):
@@ -476,39 +481,24 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
         if (j, i) in uniq or (i, j) in uniq:
             continue
         uniq[(i, j)] = v
-    m = len(uniq)
-    rows = np.repeat(np.arange(m), 2)
-    cols = np.array([[i, j] for i, j in uniq]).ravel()
-    vals = np.tile([-1.0, 1.0], m)
-    a = sp.csr_matrix((vals, (rows, cols)), shape=(m, nverts))
-    rhs = np.array(list(uniq.values()))
-    ared = a[:, 1:]
-    lap = (ared.T @ ared).tocsc()
-    sol = spsolve(lap, ared.T @ rhs)
-    xy = np.vstack([np.zeros((1, 2)), np.asarray(sol).reshape(-1, 2)])
-    residual = float(np.abs(a @ xy - rhs).max())
+    xy, residual = solve_positions(list(uniq), np.array(list(uniq.values())), nverts)
     xy -= xy.min(axis=0)
     xy = np.round(xy, 9) + 0.0
 
     # 6. panels, in tree order (trunk faces first, breadth first), with closed motions
     panels: list[Panel] = []
-    motions: list[np.ndarray] = []
     index_of: dict[str, int] = {}
     for f in order:
         p = parent_face[f]
         loop = trunk_loops[f]
-        if p is None:
-            mot = _frame_motion(solid, f, xy[vid[(f, 0)]])
-            crease, angle = None, 0.0
-        else:
+        crease, angle = None, 0.0
+        if p is not None:
             i = solid.edge_index(p, f)
             crease = (vid[(p, i)], vid[(p, (i + 1) % len(unfold[p]))])
             angle = solid.fold_angle(p, f)
-            mot = motions[index_of[p]] @ hinge_rotation(xy[crease[0]], xy[crease[1]], angle)
         index_of[f] = len(panels)
         panels.append(Panel(f, solid.source_of(f), f, None, tuple(loop), (0.0,) * len(loop),
                             None if p is None else index_of[p], crease, angle))
-        motions.append(mot)
     counts: dict[str, int] = {}
     first_of: dict[int, int] = {}  # mechanism index -> the pattern index of its first panel
     for mi, spec, vertex_ids, host, crease, angle in mech_panels:
@@ -518,12 +508,43 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
             name = f"{name}_{counts[name]}"
         first_of.setdefault(mi, len(panels))
         par = index_of[host] if spec.on is None else first_of[mi] + spec.on
-        mot = motions[par] @ hinge_rotation(xy[crease[0]], xy[crease[1]], angle)
         panels.append(Panel(name, spec.role, spec.lands_on, mi, vertex_ids, spec.outline.bulges, par, crease, angle,
                             spec.side))
-        motions.append(mot)
+    # closed motions: the root on its face, each panel its parent's times the turn about its crease
+    hinged = [k for k, pn in enumerate(panels) if pn.parent is not None]
+    ends = np.array([panels[k].crease for k in hinged], int).reshape(-1, 2)
+    dirs, points = hinge_axes(xy[ends[:, 0]], xy[ends[:, 1]])
+    turns = dict(zip(hinged, axes_rotations(dirs, points, np.array([[panels[k].fold_angle for k in hinged]]))[0]))
+    motions: list[np.ndarray] = []
+    for k, pn in enumerate(panels):  # parents first
+        motions.append(_frame_motion(solid, pn.face, xy[vid[(pn.face, 0)]]) if pn.parent is None
+                       else motions[pn.parent] @ turns[k])
     cuts = _inner_cuts(mechs, design, solid, unfold, vid, xy, index_of)
     return Pattern(design, frozen(xy), tuple(panels), tuple(frozen(mm) for mm in motions), residual, cuts=cuts)
+
+
+@lru_cache(maxsize=1024)
+def _unfolded(solid, chain: tuple[tuple[str, str | None], ...]) -> tuple[tuple[str, np.ndarray], ...]:
+    """The trunk faces of ``solid`` unfolded flat along ``chain`` (each face with
+    the face it hangs on, breadth first from the root): each face's corners in
+    the flat before the solve, read-only. The same for every design of that
+    trunk on that solid, so kept."""
+    unfold: dict[str, np.ndarray] = {}
+    motion0: dict[str, np.ndarray] = {}
+    for f, p in chain:
+        if p is None:
+            unfold[f] = solid.polygon_2d(f)
+            motion0[f] = _frame_motion(solid, f, unfold[f][0])
+            continue
+        i = solid.edge_index(p, f)
+        fp = unfold[p]
+        a, b = fp[i], fp[(i + 1) % len(fp)]
+        m = motion0[p] @ hinge_rotation(a, b, solid.fold_angle(p, f))
+        motion0[f] = m
+        inv = np.linalg.inv(m)
+        local = (solid.face(f) - m[:3, 3]) @ inv[:3, :3].T
+        unfold[f] = local[:, :2]
+    return tuple((f, frozen(unfold[f])) for f, _ in chain)
 
 
 def _inner_cuts(mechs, design: Design, solid, unfold, vid, xy: np.ndarray, index_of) -> tuple[InnerCut, ...]:

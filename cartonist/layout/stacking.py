@@ -46,16 +46,16 @@ def layers(seq: "FoldSequence") -> tuple[int, ...]:
     pat = seq.pattern
     n = len(pat.panels)
     arrive = np.full(n, -1)  # last step in which each panel moves (-1: never)
-    for k in range(seq.n_steps):
-        for i in seq.moving(k):
-            arrive[i] = k
+    for k, row in enumerate(seq.moving_table):
+        arrive[row] = k
     side = np.ones(n)  # > 0: arrives from outside its face plane
     movers = [i for i in range(n) if arrive[i] >= 0]
     if movers:
         per_step = 6
-        _, mot = seq.samples(per_step)
+        at = sorted({int(arrive[i]) * (per_step + 2) + per_step for i in movers})  # last samples before arrival
+        mot = dict(zip(at, seq.sample_motions(per_step, at)))
         for i in movers:
-            before = mot[arrive[i] * (per_step + 2) + per_step, i]  # last sample before arrival
+            before = mot[arrive[i] * (per_step + 2) + per_step][i]  # last sample before arrival
             m1 = pat.motions[i]
             c = pat.panel_outline(i, 4).mean(axis=0)
             outward = pat.solid.normal(pat.panels[i].face)
@@ -101,14 +101,16 @@ def stack_depths(seq: "FoldSequence") -> tuple[int, ...]:
         if not pat.solid.has(face):
             continue
         origin, u, w, _ = pat.solid.frame(face)
+        stacks = {sign: sorted((i for i in members if layers[i] * sign > 0), key=lambda i: abs(layers[i]))
+                  for sign in (-1, 1)}
         outlines = {}
-        for i in members:  # each panel in its face's plane, counter-clockwise
+        for i in (i for st in stacks.values() if len(st) > 1 for i in st):  # in its face's plane, counter-clockwise
             pts = apply(pat.motions[i], pat.panel_outline(i, 8)) - origin
             xy = np.column_stack([pts @ u, pts @ w])
             zero = np.zeros(len(xy))
             outlines[i] = (xy if outline_area(xy, zero) >= 0 else xy[::-1], zero)
         for sign in (-1, 1):
-            stack = sorted((i for i in members if layers[i] * sign > 0), key=lambda i: abs(layers[i]))
+            stack = stacks[sign]
             pairs = [(stack[a], stack[b]) for b in range(len(stack)) for a in range(b)]
             over = {(i, j) for i, j, _ in overlapping_pairs(outlines, pairs, min_area)}
             for b, i in enumerate(stack):  # each on the deepest board beneath it that it overlaps

@@ -9,34 +9,34 @@ corners. Pure numpy.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = ["on_line", "split_tees", "weld"]
+__all__ = ["on_line", "on_unit_line", "split_tees", "unit_line", "weld"]
 
 
 def weld(flat_pts, flat_bulges, tol: float) -> tuple[np.ndarray, list[list[int]], list[list[float]]]:
     """One vertex per flat position; each edge split where another panel's vertex lies on it."""
     allp = np.vstack(flat_pts)
-    keys = np.floor(allp / tol).astype(np.int64)
-    ids_all = np.empty(len(allp), int)
-    verts: list[np.ndarray] = []
+    keys = np.floor(allp / tol).astype(np.int64).tolist()
+    ids_all: list[int] = []
+    verts: list[tuple[float, float]] = []
     grid: dict[tuple[int, int], list[int]] = {}
-    for idx in range(len(allp)):
-        x = allp[idx]
-        cx, cy = int(keys[idx, 0]), int(keys[idx, 1])
-        found = next((v for dx in (-1, 0, 1) for dy in (-1, 0, 1) for v in grid.get((cx + dx, cy + dy), ())
-                      if (verts[v][0] - x[0]) ** 2 + (verts[v][1] - x[1]) ** 2 <= tol * tol), -1)
+    tol2 = tol * tol
+    for (x0, x1), (cx, cy) in zip(allp.tolist(), keys):
+        found = _welded(verts, grid, x0, x1, cx, cy, tol2)
         if found < 0:
             found = len(verts)
-            verts.append(x)
+            verts.append((x0, x1))
             grid.setdefault((cx, cy), []).append(found)
-        ids_all[idx] = found
+        ids_all.append(found)
     V = np.array(verts)
     loops: list[list[int]] = []
     bulges: list[list[float]] = []
     start = 0
     for q, bl in zip(flat_pts, flat_bulges):
-        ids = ids_all[start:start + len(q)].tolist()
+        ids = ids_all[start:start + len(q)]
         start += len(q)
         keep = [k for k in range(len(ids)) if ids[k] != ids[(k + 1) % len(ids)]]  # edges that merged away
         loops.append([ids[k] for k in keep])
@@ -44,9 +44,24 @@ def weld(flat_pts, flat_bulges, tol: float) -> tuple[np.ndarray, list[list[int]]
     return (V, *split_tees(V, loops, bulges, tol))
 
 
+def _welded(verts, grid, x0: float, x1: float, cx: int, cy: int, tol2: float) -> int:
+    """The first vertex in the 3 x 3 grid cells about cell ``(cx, cy)`` within
+    ``sqrt(tol2)`` of ``(x0, x1)``, or -1."""
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            for v in grid.get((cx + dx, cy + dy), ()):
+                if (verts[v][0] - x0) ** 2 + (verts[v][1] - x1) ** 2 <= tol2:
+                    return v
+    return -1
+
+
 def split_tees(V: np.ndarray, loops: list[list[int]], bulges: list[list[float]],
-                tol: float) -> tuple[list[list[int]], list[list[float]]]:
-    """Every straight edge split at each vertex of another loop lying inside it."""
+               tol: float) -> tuple[list[list[int]], list[list[float]]]:
+    """Every straight edge split at each vertex of another loop lying inside it.
+
+    A vertex lies inside an edge when it is within ``tol`` of the edge's line
+    and more than ``tol`` from either end along it; only the vertices in the
+    edge's bounding box (grown by twice ``tol``) can, so only those are measured."""
     used = np.array(sorted({v for lp in loops for v in lp}))
     P = V[used]
     ea = np.array([v for lp in loops for v in lp])
@@ -55,29 +70,41 @@ def split_tees(V: np.ndarray, loops: list[list[int]], bulges: list[list[float]],
     d = V[eb] - V[ea]
     ell = np.hypot(d[:, 0], d[:, 1])
     safe = np.where(ell > 0, ell, 1.0)
-    rel = P[None, :, :] - V[ea][:, None, :]
-    along = (rel[:, :, 0] * d[:, None, 0] + rel[:, :, 1] * d[:, None, 1]) / safe[:, None]
-    off = np.abs(rel[:, :, 0] * d[:, None, 1] - rel[:, :, 1] * d[:, None, 0]) / safe[:, None]
-    hit = ((off <= tol) & (along > tol) & (along < ell[:, None] - tol) & straight[:, None]
-           & (ell[:, None] > 2 * tol))
+    edges = np.nonzero(straight & (ell > 2 * tol))[0]  # the edges that can be split
+    lo = np.minimum(V[ea[edges]], V[eb[edges]]) - 2 * tol
+    hi = np.maximum(V[ea[edges]], V[eb[edges]]) + 2 * tol
+    x, y = P[None, :, 0], P[None, :, 1]
+    near = (x >= lo[:, None, 0]) & (x <= hi[:, None, 0]) & (y >= lo[:, None, 1]) & (y <= hi[:, None, 1])
+    rows, cols = np.nonzero(near)  # edge after edge, vertices in order
+    e = edges[rows]
+    rel = P[cols] - V[ea[e]]
+    along = (rel[:, 0] * d[e, 0] + rel[:, 1] * d[e, 1]) / safe[e]
+    off = np.abs(rel[:, 0] * d[e, 1] - rel[:, 1] * d[e, 0]) / safe[e]
+    hit = (off <= tol) & (along > tol) & (along < ell[e] - tol)
     if not hit.any():
         return loops, bulges
+    inside: dict[int, list[int]] = {}  # per edge split, its vertices in order along it
+    e_hit, c_hit, a_hit = e[hit].tolist(), cols[hit], along[hit]
+    start = 0
+    while start < len(e_hit):
+        stop = start
+        while stop < len(e_hit) and e_hit[stop] == e_hit[start]:
+            stop += 1
+        inside[e_hit[start]] = used[c_hit[start:stop][np.argsort(a_hit[start:stop])]].tolist()
+        start = stop
     out_loops, out_b = [], []
-    e = 0
+    k_all = 0
     for lp, bl in zip(loops, bulges):
         new_lp: list[int] = []
         new_b: list[float] = []
         for k in range(len(lp)):
             new_lp.append(lp[k])
             new_b.append(bl[k])
-            inside = np.nonzero(hit[e])[0]
-            if len(inside):
-                for jj in inside[np.argsort(along[e, inside])]:
-                    v = int(used[jj])
-                    if v != lp[k] and v != lp[(k + 1) % len(lp)]:
-                        new_lp.append(v)
-                        new_b.append(0.0)
-            e += 1
+            for v in inside.get(k_all, ()):
+                if v != lp[k] and v != lp[(k + 1) % len(lp)]:
+                    new_lp.append(v)
+                    new_b.append(0.0)
+            k_all += 1
         out_loops.append(new_lp)
         out_b.append(new_b)
     return out_loops, out_b
@@ -85,5 +112,21 @@ def split_tees(V: np.ndarray, loops: list[list[int]], bulges: list[list[float]],
 
 def on_line(p, q, a, b, tol: float) -> bool:
     """Do ``p`` and ``q`` both lie on the line through ``a`` and ``b``?"""
-    d = (b - a) / np.linalg.norm(b - a)
-    return all(abs((x - a)[0] * d[1] - (x - a)[1] * d[0]) <= tol for x in (p, q))
+    return on_unit_line(p, q, unit_line(a, b), tol)
+
+
+def unit_line(a, b) -> tuple[float, float, float, float]:
+    """The line through 2D points ``a`` and ``b`` as ``(ax, ay, ux, uy)``: a point
+    and the unit direction towards ``b`` (as ``(b - a) / np.linalg.norm(b - a)``,
+    to the bit)."""
+    ax, ay = float(a[0]), float(a[1])
+    dx, dy = float(b[0]) - ax, float(b[1]) - ay
+    ell = math.sqrt(dx * dx + dy * dy)
+    return ax, ay, dx / ell, dy / ell
+
+
+def on_unit_line(p, q, line: tuple[float, float, float, float], tol: float) -> bool:
+    """Do ``p`` and ``q`` both lie within ``tol`` of ``line`` (see :func:`unit_line`)?"""
+    ax, ay, ux, uy = line
+    return (abs((p[0] - ax) * uy - (p[1] - ay) * ux) <= tol
+            and abs((q[0] - ax) * uy - (q[1] - ay) * ux) <= tol)

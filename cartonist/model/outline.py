@@ -98,6 +98,8 @@ def arc_midpoint(a, b, bulge: float) -> np.ndarray:
 
 def sample_outline(points: np.ndarray, bulges: np.ndarray, per_arc: int = 8) -> np.ndarray:
     p = np.asarray(points, float)
+    if not np.any(bulges):  # straight edges only: the corners themselves
+        return p.copy()
     out = []
     n = len(p)
     for i in range(n):

@@ -16,8 +16,8 @@ import math
 
 import numpy as np
 
-__all__ = ["apply", "rodrigues", "hinge_rotation", "hinge_rotations", "HingeAxis", "rotation_taking", "rx",
-           "hinge_frame", "rigid_inverse"]
+__all__ = ["apply", "rodrigues", "hinge_rotation", "hinge_rotations", "HingeAxis", "axes_rotations", "hinge_axes",
+           "rotation_taking", "rx", "hinge_frame", "rigid_inverse"]
 
 
 def rodrigues(axis, sin, cos) -> np.ndarray:
@@ -55,6 +55,46 @@ class HingeAxis:
         m[:, :3, 3] = self.point - r @ self.point
         m[:, 3, 3] = 1.0
         return m
+
+
+def hinge_axes(a, b, depth: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The axes of the flat lines ``a[j] -> b[j]`` ((A, 2) each) at height
+    ``-depth``: their directions and points (A, 3), as :class:`HingeAxis` holds
+    them (to the bit), for :func:`axes_rotations`."""
+    a = np.asarray(a, float).reshape(-1, 2)
+    b = np.asarray(b, float).reshape(-1, 2)
+    d = np.zeros((len(a), 3))
+    d[:, :2] = b - a
+    directions = d / np.linalg.norm(d, axis=1)[:, None]
+    points = np.zeros((len(a), 3))
+    points[:, :2] = a
+    points[:, 2] = -depth if depth else 0.0
+    return directions, points
+
+
+def axes_rotations(directions: np.ndarray, points: np.ndarray, angles_deg: np.ndarray) -> np.ndarray:
+    """4x4 rotations (K, A, 4, 4) about ``A`` axes at once: axis ``j`` through
+    ``points[j]`` along unit ``directions[j]`` (both (A, 3), as a
+    :class:`HingeAxis` holds them), by ``angles_deg[:, j]`` (K, A).
+
+    Column ``j`` is ``HingeAxis.rotations(angles_deg[:, j])`` to the bit: the
+    same Rodrigues terms, elementwise, and the same small products per axis.
+    """
+    k = np.asarray(directions, float)
+    pt = np.asarray(points, float)
+    kx = np.zeros((len(k), 3, 3))  # each axis's cross-product matrix
+    kx[:, 0, 1], kx[:, 0, 2] = -k[:, 2], k[:, 1]
+    kx[:, 1, 0], kx[:, 1, 2] = k[:, 2], -k[:, 0]
+    kx[:, 2, 0], kx[:, 2, 1] = -k[:, 1], k[:, 0]
+    t = np.radians(np.asarray(angles_deg, float))
+    s = np.sin(t)[..., None, None]
+    c = np.cos(t)[..., None, None]
+    r = np.eye(3) + s * kx + (1 - c) * (kx @ kx)  # (K, A, 3, 3)
+    m = np.zeros(r.shape[:-2] + (4, 4))
+    m[..., :3, :3] = r
+    m[..., :3, 3] = pt - (r @ pt[:, :, None])[..., 0]
+    m[..., 3, 3] = 1.0
+    return m
 
 
 def hinge_rotations(a, b, angles_deg) -> np.ndarray:
