@@ -90,7 +90,7 @@ def test_slanted_top():
 
 
 def test_l_shaped_step_splits_the_wall_and_its_tabs():
-    src = synthesize((120, 80, 50), seed=7, board="zero").design  # a valley crease: caliper 0 only, for now
+    src = synthesize((120, 80, 50), seed=7, board="zero").design  # (in a board: tests/test_valley_board.py)
     r = retarget(src, Target(step=("front", 30, 20)))
     p = build_pattern(r)
     assert audit(p).ok
@@ -268,16 +268,15 @@ def test_retarget_pictures_script(tmp_path):
 
 
 def _gusset_design():
-    # the gusset folds a valley crease: caliper 0 only, for now
+    # the gusset folds flat (180 degrees): caliper 0 only, for now
     return retarget(synthesize((120, 80, 50), seed=7, board="zero").design, Target(crease_corner=("front", "right")))
 
 
-def test_valley_targets_in_a_board_name_caliper_0():
+def test_a_crease_corner_in_a_board_names_caliper_0():
     d = synthesize((120, 80, 50), seed=7).design
     assert d.caliper > 0
-    for target in (Target(step=("front", 30, 20)), Target(crease_corner=("front", "right"))):
-        with pytest.raises(RetargetError, match="valley.*caliper 0"):
-            retarget(d, target)
+    with pytest.raises(RetargetError, match="flat-folded.*caliper 0"):
+        retarget(d, Target(crease_corner=("front", "right")))
 
 
 def test_crease_corner_closes_the_corner_with_a_folding_gusset():

@@ -202,9 +202,9 @@ def test_cli_generate_style_and_list(tmp_path, capsys):
     for argv, words in ((["generate", "120x80x50", "--style", "box"], "unknown style"),
                         (["generate", "--style", "rte"], "needs a box size"),
                         (["generate", "120x80x50", "--style", "rte", "--seed", "3", "-o", str(tmp_path / "x")],
-                         "--seed and --lap"),
+                         "--seed, --lap and --openings"),
                         (["generate", "120x80x50", "--style", "ste", "--lap", "outside", "-o", str(tmp_path / "y")],
-                         "--seed and --lap")):
+                         "--seed, --lap and --openings")):
         assert main(argv) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and words in err[0]

@@ -65,7 +65,7 @@ def bend_shape(b: Bend, t: float) -> TopoDS_Shape:
     """An OCC solid of bend ``b`` in board ``t``."""
     p_in, p_out, c_out, c_in = b.section
     if b.closed:
-        apex = p_in
+        apex, p_out, c_out = (p_out, p_in, c_in) if b.valley else (p_in, p_out, c_out)
         d1, d2 = p_out - apex, c_out - apex
         mid = d1 / np.linalg.norm(d1) + d2 / np.linalg.norm(d2)
         mid = apex + t * mid / np.linalg.norm(mid)

@@ -27,6 +27,14 @@ panel of every net and mechanism alike:
    is its inside span plus ``t`` at two square creases. Folded, the two strips
    become the bend: a sector of inner radius 0 and outer radius ``t`` about
    the inside corner (:mod:`cartonist.kernel.boards`).
+4. **Valleys.** At a valley (concave) crease, a step's riser on its tread,
+   the board bends the other way: the printed sides meet at the outside
+   corner and the bend is the sector about it. The same mid-plane hinge
+   then ends each side's flat part ``2 w`` short of the inside corner (the
+   cavity's reflex edge) before its strip ``w``, so a panel loses ``t``
+   crease to crease at a square valley where it gains ``t`` at a square
+   convex crease. A flap beside a valley stays on its parent's side of the
+   valley's hinge line.
 
 Laid out flat, each panel is its inside polygon shifted along the crease tree
 (pure translations: every crease keeps its direction), with the strips added
@@ -86,8 +94,8 @@ def compensate(pattern, caliper: float, depths):
     ``caliper`` 0 returns it.
 
     Raises:
-        CaliperError: for geometry not compensated yet (valley creases, closure
-            creases, flat folds) or a crease that vanishes in so thick a board.
+        CaliperError: for geometry not compensated yet (closure creases and flat
+            folds: a corner gusset) or a crease that vanishes in so thick a board.
     """
     from cartonist.layout.pattern import Pattern
 
@@ -121,9 +129,6 @@ def compensate(pattern, caliper: float, depths):
 
 
 def _check_supported(pattern) -> None:
-    if any(p.parent is not None and p.fold_angle < 0 for p in pattern.panels):
-        raise CaliperError("board caliper is not yet compensated at valley (concave) creases, as a stepped target or "
-                           "a corner gusset has; use caliper 0 for this design")
     if any(p.parent is not None and abs(p.fold_angle) >= 179.0 for p in pattern.panels):
         raise CaliperError("board caliper is not yet compensated at flat-folded creases; use caliper 0 for this design")
     if pattern.closure_panels:
@@ -132,7 +137,7 @@ def _check_supported(pattern) -> None:
 
 
 class _Layout:
-    """Rules 1 to 3 of the module doc on the zero-thickness ``pattern``: levels,
+    """Rules 1 to 4 of the module doc on the zero-thickness ``pattern``: levels,
     every edge's move, and each panel's flat polygon."""
 
     def __init__(self, pattern, t: float, depths) -> None:
@@ -147,6 +152,8 @@ class _Layout:
         self.innermost: dict[str, float] = {}  # per face, the level of its innermost board
         for i, p in enumerate(pattern.panels):
             self.innermost[p.face] = min(self.innermost.get(p.face, self.level[i]), self.level[i])
+        self.valleys = [c for c, p in enumerate(pattern.panels) if p.parent is not None and p.fold_angle < 0]
+        self._bound_cache: dict[tuple[str, str], bool] = {}
         self._edges()
         self._runs()
         self._extensions()
@@ -230,14 +237,17 @@ class _Layout:
         pat, t, level, runs = self.pattern, self.t, self.level, self.runs
         e_of = [0.0] * len(runs)
         w_of = [0.0] * len(runs)
+        v_of = [0.0] * len(runs)  # a valley's pull-back: the flat part ends 2 w short of the inside corner
         fixed = [False] * len(runs)
         for r, (i, ks, _g) in enumerate(runs):
             creased = [k for k in ks if self.info[i][k][0] in ("crease", "slit")]
             if creased:
                 e_of[r] = min(level[self.other[(i, k)]] for k in creased)
                 fixed[r] = True
-                ws = [strip_width(t, pat.panels[self.crease_of[(i, k)]].fold_angle) for k in ks if (i, k) in self.crease_of]
-                w_of[r] = max(ws, default=0.0)
+                angles = [pat.panels[self.crease_of[(i, k)]].fold_angle for k in ks if (i, k) in self.crease_of]
+                w_of[r] = max((strip_width(t, a) for a in angles), default=0.0)
+                if angles and min(angles) < 0:  # rule 4: a valley
+                    v_of[r] = 2.0 * w_of[r]
         by_line: dict[frozenset, list[int]] = {}
         for r, (i, _ks, g) in enumerate(runs):
             by_line.setdefault(frozenset((pat.panels[i].face, g)), []).append(r)
@@ -268,7 +278,7 @@ class _Layout:
                     e = min(e, level[runs[s][0]])  # it reaches over this board: stop at its inside
             e_of[r] = e
             done.add(r)
-        self.run_e, self.run_w = e_of, w_of
+        self.run_e, self.run_w, self.run_v = e_of, w_of, v_of
 
     def _shifts(self) -> None:
         """How far each edge moves in its panel's plane: to its inside line, and in the flat."""
@@ -298,7 +308,7 @@ class _Layout:
             g = self.info[i][k][1]
             assert g is not None
             nf, ng = self.normals[pat.panels[i].face], self.normals[g]
-            s_in[i][k] = (self.run_e[r] - level[i] * dot3(nf, ng)) / dot3(ng, o)
+            s_in[i][k] = (self.run_e[r] - level[i] * dot3(nf, ng)) / dot3(ng, o) - self.run_v[r]
             s_fl[i][k] = s_in[i][k] + self.run_w[r]
         self.inner_shift = [np.array(x) for x in s_in]
         self.flat_shift = [np.array(x) for x in s_fl]
@@ -338,8 +348,32 @@ class _Layout:
         for i, p in enumerate(pat.panels):
             q, bl = move_edges(self.pts0[i], p.bulges, self.flat_shift[i], self.tol)
             q, bl = self._clip(i, q, list(bl))
-            self.flat_pts.append(q + self.trans[i])
+            q, bl = self._short_of_valleys(i, q + self.trans[i], bl)
+            self.flat_pts.append(q)
             self.flat_bulges.append(list(bl))
+
+    def _short_of_valleys(self, i: int, q: np.ndarray, bulges: list[float]):
+        """Panel ``i``'s flat polygon kept on its parent's side of the hinge line of every
+        valley crease of that parent but its own (rule 4): at a valley the parent's board
+        ends short of the inside corner, and a flap hanging beside it (a glue tab at a
+        stepped wall's notch) would otherwise run past the hinge into its neighbour's flap."""
+        pat = self.pattern
+        par = pat.panels[i].parent
+        if par is None or any(bulges) or not self.valleys:
+            return q, bulges
+        for c in self.valleys:
+            if c == i or par not in (c, pat.panels[c].parent) or c not in self.crease_line:
+                continue
+            (mx, my), (ux, uy) = self.crease_line[c]
+            a = np.array([uy, -ux])  # normal of the hinge line
+            ref = (self.pts0[par] + self.trans[par]).mean(axis=0)
+            if float((ref[0] - mx) * a[0] + (ref[1] - my) * a[1]) > 0:
+                a = -a  # the parent's side is where a . (x - m) <= 0
+            b = -float(a[0] * mx + a[1] * my)
+            if float((q @ a).max() + b) <= 10 * self.tol:
+                continue
+            q, bulges = _clip_polygon(q, a, b, self.tol)
+        return q, bulges
 
     def _clip(self, i: int, q: np.ndarray, bulges: list[float]):
         """Panel ``i``'s moved polygon kept inside the cavity across every box edge it has
@@ -368,6 +402,8 @@ class _Layout:
             cos = dot3(ng_f, nf)
             if abs(cos) > math.cos(math.radians(CLIP_MIN_ANGLE)):
                 continue
+            if not self._bounds(face, g):
+                continue  # g's plane does not bound this face (a stepped side's upper part lies beyond the tread's)
             across = self.innermost.get(g, 0.0)
             a = m[:3, :2].T @ ng
             b = float(dot3(ng_f, m[:3, 3].tolist()) - dg - across + self.level[i] * cos)
@@ -381,6 +417,17 @@ class _Layout:
                 raise CaliperError(f"{pat.panels[i].name} lies wholly outside the cavity across its edge with {g} "
                                    f"in a {self.t:g} mm board")
         return q, bulges
+
+    def _bounds(self, face: str, g: str) -> bool:
+        """Does the plane of ``g`` bound ``face`` (every corner of ``face`` on its inner side)?
+        Not so for a non-convex face: an L-shaped side across a step's tread."""
+        key = (face, g)
+        hit = self._bound_cache.get(key)
+        if hit is None:
+            ng, dg = self.planes[g]
+            hit = float((np.asarray(self.pattern.solid.face(face), float) @ ng).max() - dg) <= 10 * self.tol
+            self._bound_cache[key] = hit
+        return hit
 
     # -- the pattern's creases, strips and motions ---------------------------------------
     def join_short_slits(self, V: np.ndarray, loops, bulges) -> None:

@@ -33,13 +33,17 @@ def board_outline(pattern, i: int) -> tuple[np.ndarray, tuple[float, ...]]:
 class Bend:
     """A bend along a crease: its start and end on the crease axis, and its
     cross-section, given as the apex and the two outer points (a sector of
-    radius ``t`` when ``closed``, else the quadrilateral of the two end faces)."""
+    radius ``t`` when ``closed``, else the quadrilateral of the two end faces).
+    Closed, the sector is about the inside corner; at a ``valley`` crease
+    (folded the other way) it is about the outside corner, where the two
+    boards' printed sides meet."""
 
     panel: int  # the child panel of the crease
     start: np.ndarray  # 3D, on the parent's inside corner line
     end: np.ndarray
     section: np.ndarray  # (4, 3): parent inside, parent outside, child outside, child inside (at start)
     closed: bool
+    valley: bool = False
 
 
 def bends(pattern, motions: np.ndarray, closed: bool) -> list[Bend]:
@@ -84,7 +88,7 @@ def bends(pattern, motions: np.ndarray, closed: bool) -> list[Bend]:
         c_in = at(mc, a0 + w * n_out, -t)
         c_out = at(mc, a0 + w * n_out, 0.0)
         end = at(mp, b0 - w * n_out, -t)
-        out.append(Bend(c, p_in, end, np.array([p_in, p_out, c_out, c_in]), closed))
+        out.append(Bend(c, p_in, end, np.array([p_in, p_out, c_out, c_in]), closed, p.fold_angle < 0))
     return out
 
 
