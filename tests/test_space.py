@@ -478,7 +478,7 @@ def test_resume_after_a_real_interruption(built, tmp_path, sig, monkeypatch):
     from cartonist.space import build as space_build
 
     real = space_build.evaluate_seed
-    monkeypatch.setattr(space_build, "evaluate_seed", lambda d, s, n, w, b=None: seen.append(s) or real(d, s, n, w, b))
+    monkeypatch.setattr(space_build, "evaluate_seed", lambda d, s, n, w, b=None, o=None: seen.append(s) or real(d, s, n, w, b, o))
     done = DesignSpace.build(DIMS, n=60, seed=100, workers=1, path=path, progress=False)
     assert len(seen) == 60 - kept and len(set(seen)) == len(seen)
     assert path.exists() and not partial.exists()

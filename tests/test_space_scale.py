@@ -152,7 +152,7 @@ def test_the_index_is_cached_next_to_the_file_and_used(local, monkeypatch):
     def no_scan(path):
         raise AssertionError("the cached index should have been used")
 
-    monkeypatch.setattr(sf, "scan", no_scan)
+    monkeypatch.setattr(si, "scan", no_scan)
     again = DesignSpace.load(path)
     assert np.array_equal(again.raw, sp.raw) and again.seeds.tolist() == sp.seeds.tolist()
     assert again.assembly_codes.tolist() == sp.assembly_codes.tolist() and (again.assembly_codes >= 0).all()
