@@ -240,3 +240,13 @@ def test_a_space_samples_among_its_openings_and_records_them(tmp_path, capsys):
         DesignSpace.build(DIMS, n=3, workers=1, progress=False, openings=("glue_tab",))
     plain = DesignSpace.build(DIMS, n=3, workers=1, progress=False)
     assert plain.openings is None and plain.meta["openings"] is None
+
+
+def test_a_standard_s_name_near_the_right_edge_goes_left_of_its_diamond():
+    from cartonist.explorer.scatter import Scatter
+
+    x = np.array([[0.1, 0.2, 0.3], [0.9, 0.8, 0.7]])
+    svg = Scatter(x, ["efficiency", "ease", "stability"],
+                  standards=[("tuck_autolock", [1.0, 0.5, 0.5]), ("rte", [0.0, 0.5, 0.5])]).base_svg(0)
+    assert 'text-anchor="end" fill="#6a1b9a">tuck_autolock</text>' in svg
+    assert 'text-anchor="start" fill="#6a1b9a">rte</text>' in svg

@@ -168,9 +168,13 @@ class Scatter:
             s.append(f'<text x="{x0 - 5}" y="{gy + 3.5:.1f}" font-size="10" text-anchor="end" fill="#616161">{t:g}</text>')
         for name, v in self.standards:  # a standard style: a diamond and its name (clamped to the plot)
             sx, sy = to_view(np.clip(v[i], 0, 1), np.clip(v[j], 0, 1))
+            # the name goes on the side with room for it (about 6 units a letter at this size)
+            right = sx + 8 + 6 * len(name) <= SIZE
+            tx, anchor = (sx + 8, "start") if right else (sx - 8, "end")
             s.append(f'<g class="cx-standard"><path d="M{sx:.1f} {sy - 6:.1f}L{sx + 6:.1f} {sy:.1f}L{sx:.1f} '
                      f'{sy + 6:.1f}L{sx - 6:.1f} {sy:.1f}Z" fill="#ffffff" stroke="#6a1b9a" stroke-width="1.8"/>'
-                     f'<text x="{sx + 8:.1f}" y="{sy - 6:.1f}" font-size="10" fill="#6a1b9a">{escape(name)}</text></g>')
+                     f'<text x="{tx:.1f}" y="{sy - 6:.1f}" font-size="10" text-anchor="{anchor}" '
+                     f'fill="#6a1b9a">{escape(name)}</text></g>')
         s.append(f'<text x="{(x0 + x1) / 2}" y="{SIZE - 8}" font-size="12" text-anchor="middle" fill="#212121">'
                  f'{escape(self.labels[i])} →</text>')
         s.append(f'<text x="12" y="{(y0 + y1) / 2}" font-size="12" text-anchor="middle" fill="#212121" '
