@@ -98,6 +98,16 @@ def local(tmp_path_factory):
     return sp, path
 
 
+def accepted_by_the_rule(meta: dict, samples) -> list[int]:
+    """The accepted flag :func:`accept_samples` gives each of a file's successful ``samples``."""
+    raw = np.array([json.loads(r.metrics) for r in samples])
+    higher = np.array([m["higher_is_better"] for m in meta["metrics"]])
+    pts = normalize(raw, raw.min(axis=0), raw.max(axis=0), higher)
+    want = accept_samples(pts, [r.topology for r in samples], [geometry_vector(json.loads(r.design)) for r in samples],
+                          meta["metric_threshold"], meta["geometry_threshold"])
+    return want.astype(int).tolist()
+
+
 def test_streamed_acceptance_matches_the_rule_on_a_real_space(local):
     _, path = local
     meta, rows = sf.read(path)
@@ -133,12 +143,7 @@ def test_a_build_with_duplicates_stores_the_rule_s_decisions(local, tmp_path):
     meta, stored = sf.read(out)
     assert [r.style for r in stored[60:]] == list(sp.standards) and all(r.accepted for r in stored[60:])
     stored = stored[:60]
-    raw = np.array([json.loads(r.metrics) for r in stored])
-    higher = np.array([m["higher_is_better"] for m in meta["metrics"]])
-    pts = normalize(raw, raw.min(axis=0), raw.max(axis=0), higher)
-    want = accept_samples(pts, [r.topology for r in stored], [geometry_vector(json.loads(r.design)) for r in stored],
-                          meta["metric_threshold"], meta["geometry_threshold"])
-    assert [r.accepted for r in stored] == want.astype(int).tolist()
+    assert [r.accepted for r in stored] == accepted_by_the_rule(meta, stored)
 
 
 def test_the_index_is_cached_next_to_the_file_and_used(local, monkeypatch):

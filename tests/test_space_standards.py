@@ -25,10 +25,10 @@ from cartonist.design.design import load_design
 from cartonist.errors import CartonistError
 from cartonist.model.board import board_named
 from cartonist.space import file as sf
-from cartonist.space.accept import accept_samples, geometry_vector, normalize
 from cartonist.space.space import DesignSpace
 from cartonist.styles import STYLES, make_style, style_of, style_pattern
 from cartonist.styles.compare import space_standards
+from tests.test_space_scale import accepted_by_the_rule
 
 DIMS = (120, 80, 50)
 
@@ -71,30 +71,21 @@ def test_the_file_stores_them_and_the_checksum_covers_them(built, tmp_path):
     # a standard changed behind the checksum's back is a damaged file
     bad = tmp_path / "bad.ctn"
     bad.write_bytes(path.read_bytes())
-    conn = sqlite3.connect(bad)
-    conn.execute("UPDATE standards SET metrics = '[1, 2, 3]' WHERE style = 'rte'")
-    conn.commit()
-    conn.close()
-    with pytest.raises(ValueError, match="checksum mismatch"):
-        DesignSpace.load(bad, cache=False)
-    conn = sqlite3.connect(bad)
-    conn.execute("DROP TABLE standards")
-    conn.commit()
-    conn.close()
-    with pytest.raises(ValueError, match="standards table is missing"):
-        DesignSpace.load(bad, cache=False)
+    for statement, match in (("UPDATE standards SET metrics = '[1, 2, 3]' WHERE style = 'rte'", "checksum mismatch"),
+                             ("DROP TABLE standards", "standards table is missing")):
+        conn = sqlite3.connect(bad)
+        conn.execute(statement)
+        conn.commit()
+        conn.close()
+        with pytest.raises(ValueError, match=match):
+            DesignSpace.load(bad, cache=False)
 
 
 def test_standards_take_no_part_in_accepting_samples(built):
     sp, path = built
     meta, rows = sf.read(path)
     samples = [r for r in rows if r.style is None and r.ok]
-    raw = np.array([json.loads(r.metrics) for r in samples])
-    higher = np.array([m["higher_is_better"] for m in meta["metrics"]])
-    pts = normalize(raw, raw.min(axis=0), raw.max(axis=0), higher)
-    want = accept_samples(pts, [r.topology for r in samples], [geometry_vector(json.loads(r.design)) for r in samples],
-                          meta["metric_threshold"], meta["geometry_threshold"])
-    assert [r.accepted for r in samples] == want.astype(int).tolist()
+    assert [r.accepted for r in samples] == accepted_by_the_rule(meta, samples)
     # a standard is kept even when a sample of its structure lies on top of it
     assert [r.style for r in rows if r.style is not None] == list(STYLES)
 

@@ -97,11 +97,10 @@ def evaluate_style(dims: Dims, style: str, names: Sequence[str], weights: Mappin
     """A standard style made for the box as plain data, like :func:`evaluate_seed`, with the
     style's name in place of the seed (an error where the style does not fit the box)."""
     from cartonist.checks.assembly import assembly_class
-    from cartonist.layout.build import build_pattern
-    from cartonist.styles import make_style
+    from cartonist.styles import style_pattern
 
     try:
-        pattern = build_pattern(make_style(style, dims, board))
+        pattern = style_pattern(style, dims, board)
     except CartonistError as e:
         return (style, None, None, None, f"style: {e}", 0, None)
     try:
@@ -479,7 +478,7 @@ def _standards(conn, m: int, topologies: dict[bytes, int]) -> tuple:
     ``(seeds, raw, topology codes, assembly codes, names)``; a style's topology number is
     its topology's among the samples (``topologies``, digest to number), or a new one."""
     seeds, raw, codes, kinds, names = [], [], [], [], []
-    for row in sf.stored_rows(conn, where="0"):  # the standards alone
+    for row in sf.standard_rows(conn):
         bad = sf.check_row(row, m)
         if bad:
             raise sf.SpaceFileError(f"the working file of this build is damaged (standard {row.style!r}: {bad}); "

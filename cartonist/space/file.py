@@ -204,18 +204,21 @@ def add_rows(conn: sqlite3.Connection, rows: Sequence[Row]) -> None:
                           for r in rows if r.style is not None])
 
 
-def stored_rows(conn: sqlite3.Connection, version: int = VERSION, where: str = "") -> Iterator[Row]:
-    """Every row as stored, unchecked: the samples in seed order (``where``, an SQL
-    condition on them, e.g. a seed range), then the standards in their order."""
+def stored_rows(conn: sqlite3.Connection, version: int = VERSION) -> Iterator[Row]:
+    """Every row as stored, unchecked: the samples in seed order, then the standards in their order."""
     assembly = "assembly" if version >= 2 else "NULL"
     yield from (Row(*r) for r in conn.execute(
-        f"SELECT seed, design, topology, metrics, error, accepted, {assembly} FROM samples "
-        f"{'WHERE ' + where if where else ''} ORDER BY seed"))
+        f"SELECT seed, design, topology, metrics, error, accepted, {assembly} FROM samples ORDER BY seed"))
     if version >= 3:
-        for pos, style, design, topo, metrics, error, kind in conn.execute(
-                "SELECT position, style, design, topology, metrics, error, assembly FROM standards ORDER BY position"):
-            seed = standard_seed(pos) if isinstance(pos, int) and not isinstance(pos, bool) and pos >= 0 else pos
-            yield Row(seed, design, topo, metrics, error, int(error is None), kind, style)
+        yield from standard_rows(conn)
+
+
+def standard_rows(conn: sqlite3.Connection) -> Iterator[Row]:
+    """The standard styles' rows as stored (a version 3 file), unchecked, in their order."""
+    for pos, style, design, topo, metrics, error, kind in conn.execute(
+            "SELECT position, style, design, topology, metrics, error, assembly FROM standards ORDER BY position"):
+        seed = standard_seed(pos) if isinstance(pos, int) and not isinstance(pos, bool) and pos >= 0 else pos
+        yield Row(seed, design, topo, metrics, error, int(error is None), kind, style)
 
 
 def write(path, meta: dict[str, Any], rows: Sequence[Row]) -> None:
