@@ -147,13 +147,12 @@ class _Layout:
         self.pts0 = [pattern.panel_points(i) for i in range(len(pattern.panels))]
         self.closed = [apply(pattern.motions[i], self.pts0[i]) for i in range(len(pattern.panels))]
         solid = pattern.solid
-        self.planes = {f: (solid.normal(f), float(solid.normal(f) @ solid.face(f)[0])) for f in solid.names}
+        self.planes = {f: solid.plane(f) for f in solid.names}  # (normal, d): n . x = d on face f
         self.normals = {f: tuple(n.tolist()) for f, (n, _d) in self.planes.items()}  # as floats
         self.innermost: dict[str, float] = {}  # per face, the level of its innermost board
         for i, p in enumerate(pattern.panels):
             self.innermost[p.face] = min(self.innermost.get(p.face, self.level[i]), self.level[i])
         self.valleys = [c for c, p in enumerate(pattern.panels) if p.parent is not None and p.fold_angle < 0]
-        self._bound_cache: dict[tuple[str, str], bool] = {}
         self._edges()
         self._runs()
         self._extensions()
@@ -164,11 +163,11 @@ class _Layout:
     def _edges(self) -> None:
         pat = self.pattern
         self.other: dict[tuple[int, int], int] = {}  # (panel, edge) -> the panel across a shared edge
-        shared: dict[frozenset, list[tuple[int, int]]] = {}
+        shared: dict[tuple[int, int], list[tuple[int, int]]] = {}  # each edge, either way round -> (panel, edge)
         for i, p in enumerate(pat.panels):
-            m = len(p.vertices)
-            for k in range(m):
-                shared.setdefault(frozenset((p.vertices[k], p.vertices[(k + 1) % m])), []).append((i, k))
+            lp = p.vertices
+            for k, (a, b) in enumerate(zip(lp, lp[1:] + lp[:1])):
+                shared.setdefault((a, b) if a < b else (b, a), []).append((i, k))
         for owners in shared.values():
             if len(owners) == 2:
                 (i, k), (j, q) = owners
@@ -176,7 +175,8 @@ class _Layout:
         self.crease_of: dict[tuple[int, int], int] = {}  # (panel, edge) -> the child panel of that crease
         for c, p in enumerate(pat.panels):
             if p.crease is not None:
-                for i, k in shared.get(frozenset(p.crease), []):
+                a, b = p.crease
+                for i, k in shared.get((a, b) if a < b else (b, a), []):
                     self.crease_of[(i, k)] = c
         # per edge: its kind ("crease", "slit", "cut" or "inner") and the face g of its box edge f | g
         self.info: list[list[tuple[str, str | None]]] = []
@@ -193,12 +193,14 @@ class _Layout:
                         on_g[kk] = g
             start += m
             row: list[tuple[str, str | None]] = []
+            crease_of, other = self.crease_of, self.other
             for k in range(m):
                 g = on_g[k]
-                kind = ("crease" if (i, k) in self.crease_of else "slit" if (i, k) in self.other
+                ik = (i, k)
+                kind = ("crease" if ik in crease_of else "slit" if ik in other
                         else "cut" if g is not None else "inner")
-                if kind in ("crease", "slit") and g is None:
-                    across = pat.panels[self.other[(i, k)]].face
+                if g is None and kind in ("crease", "slit"):
+                    across = pat.panels[other[ik]].face
                     g = None if across == p.face else across
                 row.append((kind, g))
             self.info.append(row)
@@ -286,22 +288,26 @@ class _Layout:
         self.inner_shift: list[np.ndarray] = []
         self.flat_shift: list[np.ndarray] = []
         todo: list[tuple[int, int, int]] = []  # (panel, edge, run) of every edge on a run
-        mats, flat_out = [], []  # per such edge: its panel's flat -> closed linear part, its flat outward normal
+        owner, flat_out = [], []  # per such edge: its panel, its flat outward normal
+        run_of = self.run_of
         for i in range(len(pat.panels)):
             pts = self.pts0[i].tolist()
             m = len(pts)
             for k in range(m):
-                r = self.run_of.get((i, k))
+                r = run_of.get((i, k))
                 if r is None:
                     continue
                 (ax, ay), (bx, by) = pts[k], pts[(k + 1) % m]
                 ell = math.sqrt((bx - ax) * (bx - ax) + (by - ay) * (by - ay))
                 ux, uy = (bx - ax) / ell, (by - ay) / ell
                 todo.append((i, k, r))
-                mats.append(pat.motions[i][:3, :2])
+                owner.append(i)
                 flat_out.append((uy, -ux))
-        # the edges' outward normals in 3D, one 3x2 product each
-        out3 = np.matmul(np.array(mats), np.array(flat_out)[:, :, None])[:, :, 0].tolist() if todo else []
+        # the edges' outward normals in 3D, one 3x2 product each (its panel's flat -> closed linear part)
+        out3: list = []
+        if todo:
+            mats = np.array([m[:3, :2] for m in pat.motions])[owner]
+            out3 = np.matmul(mats, np.array(flat_out)[:, :, None])[:, :, 0].tolist()
         s_in = [[0.0] * len(p.vertices) for p in pat.panels]
         s_fl = [[0.0] * len(p.vertices) for p in pat.panels]
         for (i, k, r), o in zip(todo, out3):
@@ -421,13 +427,7 @@ class _Layout:
     def _bounds(self, face: str, g: str) -> bool:
         """Does the plane of ``g`` bound ``face`` (every corner of ``face`` on its inner side)?
         Not so for a non-convex face: an L-shaped side across a step's tread."""
-        key = (face, g)
-        hit = self._bound_cache.get(key)
-        if hit is None:
-            ng, dg = self.planes[g]
-            hit = float((np.asarray(self.pattern.solid.face(face), float) @ ng).max() - dg) <= 10 * self.tol
-            self._bound_cache[key] = hit
-        return hit
+        return self.pattern.solid.reach_beyond(face, g) <= 10 * self.tol
 
     # -- the pattern's creases, strips and motions ---------------------------------------
     def join_short_slits(self, V: np.ndarray, loops, bulges) -> None:
@@ -442,20 +442,23 @@ class _Layout:
         for lp in loops:
             for v in set(lp):
                 users[v] = users.get(v, 0) + 1
+        edge_sets: dict[int, set[tuple[int, int]]] = {}  # per parent: its loop's edges, until a joint leaves it
         for c, p in enumerate(pat.panels):
             if p.parent is None:
                 continue
             line = self._crease_unit_line(c)
             while True:
                 lp, lc = loops[p.parent], loops[c]
-                pe = {frozenset((lp[k], lp[(k + 1) % len(lp)])) for k in range(len(lp))}
-                shared = [(lc[k], lc[(k + 1) % len(lc)]) for k in range(len(lc))
-                          if frozenset((lc[k], lc[(k + 1) % len(lc)])) in pe and bulges[c][k] == 0.0
-                          and on_unit_line(P[lc[k]], P[lc[(k + 1) % len(lc)]], line, tol)]
+                pe = edge_sets.get(p.parent)
+                if pe is None:
+                    pe = edge_sets[p.parent] = {(a, b) if a < b else (b, a) for a, b in zip(lp, lp[1:] + lp[:1])}
+                shared = [(a, b) for a, b, bl in zip(lc, lc[1:] + lc[:1], bulges[c])
+                          if ((a, b) if a < b else (b, a)) in pe and bl == 0.0
+                          and on_unit_line(P[a], P[b], line, tol)]
                 if len(shared) < 2:
                     break
                 ell = {e: point_distance(P[e[0]], P[e[1]]) for e in shared}
-                keys = {frozenset(e) for e in shared}
+                keys = {(a, b) if a < b else (b, a) for a, b in shared}
                 joint = next((v for e in shared if ell[e] < MIN_KNIFE - tol and not self._knife_goes_on(
                               P, loops, (c, p.parent), e, line, keys)
                               for f in shared if f != e for v in e if v in f and users.get(v) == 2), None)
@@ -465,6 +468,7 @@ class _Layout:
                     k = loops[j].index(joint)
                     del loops[j][k]
                     del bulges[j][k]
+                    edge_sets.pop(j, None)
                 users[joint] = 0
 
     def _crease_unit_line(self, c: int) -> tuple[float, float, float, float]:
@@ -481,7 +485,7 @@ class _Layout:
             m = len(lp)
             for k in range(m):
                 a, b = lp[k], lp[(k + 1) % m]
-                if frozenset((a, b)) in shared_keys or not ({a, b} & set(e)):
+                if ((a, b) if a < b else (b, a)) in shared_keys or not ({a, b} & set(e)):
                     continue
                 if on_unit_line(P[a], P[b], line, self.tol):
                     return True
@@ -495,16 +499,21 @@ class _Layout:
         P = V.tolist()
         panels = []
         strips: list[list[float]] = [[0.0] * len(lp) for lp in loops]
+        edge_index: dict[int, dict[tuple[int, int], int]] = {}  # per parent: its edges (either way round) -> k
         for c, p in enumerate(pat.panels):
             crease = None
             if p.parent is not None:
                 lp, lc = loops[p.parent], loops[c]
-                pe = {frozenset((lp[k], lp[(k + 1) % len(lp)])): k for k in range(len(lp))}
+                pe = edge_index.get(p.parent)
+                if pe is None:
+                    pe = edge_index[p.parent] = {}
+                    for k, (a, b) in enumerate(zip(lp, lp[1:] + lp[:1])):
+                        pe[(a, b) if a < b else (b, a)] = k
                 line = self._crease_unit_line(c)
                 best = None
                 for k in range(len(lc)):
                     a, b = lc[k], lc[(k + 1) % len(lc)]
-                    key = frozenset((a, b))
+                    key = (a, b) if a < b else (b, a)
                     if key in pe and on_unit_line(P[a], P[b], line, tol):
                         ell = point_distance(P[a], P[b])
                         if best is None or ell > best[0]:
@@ -519,11 +528,11 @@ class _Layout:
                 h = math.hypot(cbx - cax, cby - cay)
                 cdx, cdy = (cbx - cax) / h, (cby - cay) / h
                 for j in (c, p.parent):  # every edge of either side on this crease's line folds into the bend
-                    lj = loops[j]
+                    lj, bj, sj = loops[j], bulges[j], strips[j]
                     on = [abs((P[v][0] - cax) * cdy - (P[v][1] - cay) * cdx) <= tol for v in lj]
-                    for kk in range(len(lj)):
-                        if on[kk] and on[(kk + 1) % len(lj)] and bulges[j][kk] == 0.0:
-                            strips[j][kk] = max(strips[j][kk], w)
+                    for kk, (o0, o1) in enumerate(zip(on, on[1:] + on[:1])):
+                        if o0 and o1 and bj[kk] == 0.0:
+                            sj[kk] = max(sj[kk], w)
             panels.append(replace(p, vertices=tuple(loops[c]), bulges=tuple(bulges[c]), crease=crease))
         return panels, strips
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import heapq
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -118,14 +119,17 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
     margin = eps / 4
     layers = seq.layers
     outlines = inset_all([pat.panel_outline(i, 4) for i in range(n)], eps / 2)
-    width = max(len(o) for o in outlines)
+    sizes = [len(o) for o in outlines]
+    width = max(sizes)
     local = np.zeros((n, width, 4))
-    for i, o in enumerate(outlines):
-        local[i, :len(o), :2] = o
-        local[i, len(o):, :2] = o[-1]  # repeats change no extremes
-        # outward on the face is the panel's own +z, unless it was folded back over
-        flip = 1.0 if dot3(pat.motions[i][:3, 2], pat.solid.normal(pat.panels[i].face)) >= 0 else -1.0
-        local[i, :, 2] = -layers[i] * eps * flip
+    # each outline padded to the width with its last point (repeats change no extremes)
+    first = np.cumsum([0] + sizes[:-1])
+    pad = first[:, None] + np.minimum(np.arange(width)[None, :], np.array(sizes)[:, None] - 1)
+    local[:, :, :2] = np.concatenate(outlines)[pad]
+    # outward on the face is the panel's own +z, unless it was folded back over
+    flip = [1.0 if dot3(pat.motions[i][:3, 2].tolist(), pat.solid.normal(pat.panels[i].face).tolist()) >= 0 else -1.0
+            for i in range(n)]
+    local[:, :, 2] = np.array([-layers[i] * eps * flip[i] for i in range(n)])[:, None]
     local[:, :, 3] = 1.0
     related = np.eye(n, dtype=bool)
     for i, p in enumerate(pat.panels):
@@ -143,25 +147,25 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
     world = placed.world  # (T, P, W, 3)
     normal = mot[:, :, :3, 2]
     origin = world[:, :, 0]
-    iu = np.triu_indices(n, 1)
+    iu = _pairs(n)
     keep = ~related[iu]
     a_idx, b_idx = iu[0][keep], iu[1][keep]
     moving = seq.moving_table  # (steps, P)
     active_step = moving[:, a_idx] | moving[:, b_idx]  # (steps, Q)
     active = active_step[step_of]  # (T, Q)
     # the pairs' bounding boxes meet (only where the pair is active: nothing else is looked at)
-    box = placed.boxes_meet(active_step, a_idx, b_idx, margin)
+    step_near = placed.steps_near(active_step, a_idx, b_idx, margin)
+    box = placed.boxes_meet(active_step, a_idx, b_idx, margin, near=step_near)
     same_step = (step_of[:-1] == step_of[1:])[:, None]
     near = box.copy()  # plane sides are needed one sample either side of a box hit
     near[1:] |= box[:-1] & same_step
     near[:-1] |= box[1:] & same_step
     if corners:  # and both samples where the boxes swept between them meet (a corner may pass between samples)
-        swept = placed.boxes_meet(active_step, a_idx, b_idx, margin, span=1)
+        swept = placed.boxes_meet(active_step, a_idx, b_idx, margin, span=1, near=step_near)
         near[1:] |= swept
         near[:-1] |= swept
     tt, qq = np.nonzero(near & active)
-    placed.ensure(tt, a_idx[qq])
-    placed.ensure(tt, b_idx[qq])
+    placed.ensure(np.concatenate((tt, tt)), np.concatenate((a_idx[qq], b_idx[qq])))
     shape = box.shape
     amax = np.zeros(shape)
     amin = np.zeros(shape)
@@ -171,7 +175,7 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
     db_g = np.einsum("mwc,mc->mw", world[tt, b_idx[qq]] - origin[tt, a_idx[qq]][:, None], normal[tt, a_idx[qq]])
     amax[tt, qq], amin[tt, qq] = da_g.max(axis=1), da_g.min(axis=1)
     bmax[tt, qq], bmin[tt, qq] = db_g.max(axis=1), db_g.min(axis=1)
-    where = {(int(t), int(q)): j for j, (t, q) in enumerate(zip(tt, qq))}
+    row_key = tt * len(a_idx) + qq  # ascending (np.nonzero goes row after row): where each (t, q) is
     straddle = (amax > margin) & (amin < -margin) & (bmax > margin) & (bmin < -margin) & box & active
     # between two samples of a step, one panel went wholly from one side of the
     # other's plane to the other side while the other left its side too: they
@@ -220,7 +224,7 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
             na, nb = len(outlines[a]), len(outlines[b])
             sliver = 8 * eps * max(1, abs(layers[a]), abs(layers[b]))
             if kind == 0:
-                j = where[(t, q)]
+                j = int(np.searchsorted(row_key, t * len(a_idx) + q))
                 found = _overlap_on_cut_line(world[t, a, :na], world[t, b, :nb], da_g[j, :na], db_g[j, :nb],
                                              normal[t, a], normal[t, b], sliver)
             elif kind == 1:
@@ -244,6 +248,15 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
             return (Collision(k, float(all_ts[t]), (pat.panels[first].name, pat.panels[second].name),
                               seq.steps[k].label, "corner" if kind == 3 else ""), tuple(contacts))
     return None, tuple(contacts)
+
+
+@lru_cache(maxsize=64)
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.triu_indices(n, 1)``, read-only (kept: patterns have a handful of sizes)."""
+    iu = np.triu_indices(n, 1)
+    for a in iu:
+        a.setflags(write=False)
+    return iu
 
 
 class _Designed:
@@ -462,7 +475,8 @@ def inset_all(outlines: list[np.ndarray], d: float) -> list[np.ndarray]:
     denom = 1.0 + (n_in * n_prev).sum(axis=1)
     denom = np.maximum(denom, 0.2)  # limit the miter at sharp corners
     out = pts + d * (n_in + n_prev) / denom[:, None]
-    return np.split(out, np.cumsum(sizes)[:-1])
+    ends = np.cumsum(sizes).tolist()
+    return [out[e - s:e] for s, e in zip(sizes, ends)]  # as np.split cuts it
 
 
 def inset(pts: np.ndarray, d: float) -> np.ndarray:

@@ -39,25 +39,40 @@ def _loop_runs(i: int, lp: list[int], bl: list[float], verts: list[tuple[float, 
                lengths: dict[tuple[int, int], float], min_knife: float, tol: float) -> list[tuple[int, int, int, float]]:
     """:func:`short_runs` of loop ``i`` alone; ``edges`` lists the loops having
     each edge (an edge had once is a boundary edge, a cut), ``lengths`` keeps
-    the edges' lengths (``np.hypot``'s) by their vertices."""
+    the edges' lengths (``np.hypot``'s) by their :func:`_edge_key` (the ones it
+    lacks are added)."""
     m = len(lp)
     nxt = lp[1:] + lp[:1]
-    bnd = [False] * m  # straight boundary edges, with their vectors and lengths
-    d: list[tuple[float, float]] = [(0.0, 0.0)] * m
+    short = min_knife - tol
+    bnd = [False] * m  # straight boundary edges, with their lengths
     ell = [0.0] * m
-    for k in range(m):
-        a, b = lp[k], nxt[k]
-        if bl[k] != 0.0 or len(edges.get((a, b) if a < b else (b, a), ())) != 1:
+    todo: list[tuple[int, tuple[int, int]]] = []  # boundary edges whose lengths are not known yet
+    owners, known = edges.get, lengths.get
+    any_short = False
+    for k, (a, b, bulge) in enumerate(zip(lp, nxt, bl)):
+        if bulge != 0.0:
+            continue
+        key = (a, b) if a < b else (b, a)
+        if len(owners(key, ())) != 1:
             continue
         bnd[k] = True
-        (ax, ay), (bx, by) = verts[a], verts[b]
-        d[k] = (bx - ax, by - ay)
-        e = lengths.get((a, b))
+        e = known(key)
         if e is None:
-            e = lengths[(a, b)] = float(np.hypot(bx - ax, by - ay))
-        ell[k] = e
-    if not any(bnd[k] and ell[k] < min_knife - tol for k in range(m)):
+            todo.append((k, key))
+        else:
+            ell[k] = e
+            any_short = any_short or e < short
+    for k, key in todo:  # np.hypot is the same either way along the edge
+        (ax, ay), (bx, by) = verts[lp[k]], verts[nxt[k]]
+        lengths[key] = ell[k] = e = float(np.hypot(bx - ax, by - ay))
+        any_short = any_short or e < short
+    if not any_short:
         return []
+    d: list[tuple[float, float]] = [(0.0, 0.0)] * m  # the boundary edges' vectors
+    for k in range(m):
+        if bnd[k]:
+            (ax, ay), (bx, by) = verts[lp[k]], verts[nxt[k]]
+            d[k] = (bx - ax, by - ay)
     cont = [False] * m  # edge k runs on straight into edge k + 1, both boundary
     for k in range(m):
         n = (k + 1) % m
@@ -67,7 +82,7 @@ def _loop_runs(i: int, lp: list[int], bl: list[float], verts: list[tuple[float, 
     out = []
     seen: set[int] = set()
     for k in range(m):
-        if not (bnd[k] and ell[k] < min_knife - tol):
+        if not (bnd[k] and ell[k] < short):
             continue
         e0 = k
         while cont[(e0 - 1) % m] and (e0 - 1) % m != k:
@@ -80,7 +95,7 @@ def _loop_runs(i: int, lp: list[int], bl: list[float], verts: list[tuple[float, 
             e1 = (e1 + 1) % m
         pa, pb = verts[lp[e0]], verts[lp[(e1 + 1) % m]]
         total = float(np.hypot(pb[0] - pa[0], pb[1] - pa[1]))
-        if total < min_knife - tol:
+        if total < short:
             out.append((i, e0, e1, total))
     return out
 
@@ -99,7 +114,7 @@ def chamfer_slivers(loops: list[list[int]], bulges: list[list[float]], V: np.nda
     index = _Index(loops)
     per_loop: list[list[tuple[int, int, int, float]]] = [[] for _ in loops]
     stale = set(range(len(loops)))
-    lengths: dict[tuple[int, int], float] = {}
+    lengths = _edge_lengths(loops, V)
     for _ in range(max_rounds):
         index.refresh()
         for i in stale:
@@ -121,6 +136,18 @@ def chamfer_slivers(loops: list[list[int]], bulges: list[list[float]], V: np.nda
                 failed.add(_key(loops, r))
         stale = touched
     return loops, bulges, np.array(verts)
+
+
+def _edge_lengths(loops, V: np.ndarray) -> dict[tuple[int, int], float]:
+    """Every edge's length by its :func:`_edge_key`, all at once (``np.hypot``'s,
+    as :func:`_loop_runs` takes them, to the bit)."""
+    ia = [v for lp in loops for v in lp]
+    ib = [v for lp in loops for v in lp[1:] + lp[:1]]
+    if not ia:
+        return {}
+    P = np.asarray(V, float)
+    d = P[ib] - P[ia]
+    return dict(zip([(a, b) if a < b else (b, a) for a, b in zip(ia, ib)], np.hypot(d[:, 0], d[:, 1]).tolist()))
 
 
 def _key(loops, r) -> tuple:
@@ -157,11 +184,10 @@ class _Index:
             for key in self.keys[j]:
                 edges[key].remove(j)
             lp = self.loops[j]
-            m = len(lp)
             self.sets[j] = set(lp)
             for v in self.sets[j]:
                 users[v] = users.get(v, 0) + 1
-            self.keys[j] = [_edge_key(lp[k], lp[(k + 1) % m]) for k in range(m)]
+            self.keys[j] = [(a, b) if a < b else (b, a) for a, b in zip(lp, lp[1:] + lp[:1])]  # as _edge_key
             for key in self.keys[j]:
                 edges.setdefault(key, []).append(j)
         self.dirty = set()

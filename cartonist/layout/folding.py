@@ -46,7 +46,11 @@ class FoldSequence:
     # -- angles ----------------------------------------------------------
     @cached_property
     def _tables(self) -> tuple[np.ndarray, np.ndarray]:
-        """Per step (rows) and panel (columns): angle at step start and end."""
+        """Per step (rows) and panel (columns): angle at step start and end
+        (a board's pattern shares its zero-thickness layout's: the same steps)."""
+        same = self._same_steps_as_zero()
+        if same is not None:
+            return same._tables
         n = len(self.pattern.panels)
         cur = np.zeros(n)
         starts, ends = [], []
@@ -193,7 +197,11 @@ class FoldSequence:
     @cached_property
     def moving_table(self) -> np.ndarray:
         """Per step (rows) and panel (columns): does the panel's pose change in
-        that step (see :meth:`moving`)? Read-only."""
+        that step (see :meth:`moving`)? Read-only (a board's pattern shares its
+        zero-thickness layout's: the same steps and panel tree)."""
+        same = self._same_steps_as_zero()
+        if same is not None:
+            return same.moving_table
         panels = self.pattern.panels
         out = np.zeros((self.n_steps, len(panels)), bool)
         for k, st in enumerate(self.steps):
@@ -204,6 +212,18 @@ class FoldSequence:
             out[k] = row
         out.setflags(write=False)
         return out
+
+    def _same_steps_as_zero(self) -> "FoldSequence | None":
+        """The zero-thickness layout's sequence when this one folds a board's
+        pattern in its very steps, with the same panel tree; else None."""
+        zero = self.pattern.zero
+        if zero is None:
+            return None
+        seq = folding_sequence(zero)
+        if seq.steps is not self.steps or len(zero.panels) != len(self.pattern.panels) \
+                or any(p.parent != q.parent for p, q in zip(zero.panels, self.pattern.panels)):
+            return None
+        return seq
 
     # -- stacking --------------------------------------------------------
     @cached_property
@@ -272,10 +292,15 @@ def _sequence(pattern: Pattern, steps) -> FoldSequence:
 
 
 def _check_complete(seq: FoldSequence) -> None:
-    """Every crease reaches its closed angle (an internal invariant)."""
+    """Every crease reaches its closed angle (an internal invariant; checked once
+    for a board's pattern folding in its zero-thickness layout's steps, to the
+    same closed angles)."""
+    same = seq._same_steps_as_zero()
+    if same is not None and all(p.fold_angle == q.fold_angle for p, q in zip(same.pattern.panels, seq.pattern.panels)):
+        return
     end = seq.angles_at(seq.n_steps) if seq.n_steps else np.zeros(len(seq.pattern.panels))
     want = np.array([p.fold_angle if p.parent is not None else 0.0 for p in seq.pattern.panels])
-    if not np.allclose(end, want):
+    if not (end == want).all() and not np.allclose(end, want):  # (equal angles are close)
         bad = [seq.pattern.panels[i].name for i in np.nonzero(~np.isclose(end, want))[0]]
         raise AssertionError(f"folding sequence leaves creases unfolded: {bad}")
 

@@ -33,6 +33,9 @@ def flat_overlaps(pattern: Pattern) -> list[tuple[int, int, float]]:
     """
     from cartonist.kernel.occ import overlapping_pairs
 
+    candidates = candidate_pairs(pattern)
+    if not candidates:  # the usual case: no two flat panels' boxes overlap
+        return []
     outlines = [(pattern.panel_points(i), pattern.panels[i].bulges) for i in range(len(pattern.panels))]
     min_area = max(pattern.tol ** 2, 1e-9 * pattern.dims.largest ** 2)
-    return overlapping_pairs(outlines, candidate_pairs(pattern), min_area)
+    return overlapping_pairs(outlines, candidates, min_area)

@@ -30,6 +30,9 @@ from cartonist.model.frozen import frozen
 from cartonist.model.outline import outline_area, sample_outline
 from cartonist.model.transforms import apply, axes_rotations, hinge_axes, hinge_rotation
 
+#: the :meth:`Pattern.cached` key of the mechanisms' panel specs a zero-thickness layout was built from
+MECHANISM_PANELS = "mechanism_panels"
+
 
 @dataclass(frozen=True)
 class Panel:
@@ -162,7 +165,9 @@ class Pattern:
         key = (i, per_arc)
         cache = self._outline_cache
         if key not in cache:
-            cache[key] = frozen(sample_outline(self.panel_points(i), np.array(self.panels[i].bulges), per_arc))
+            bulges = self.panels[i].bulges
+            pts = self.panel_points(i)  # a fresh array: the corners themselves when the edges are straight
+            cache[key] = frozen(sample_outline(pts, np.array(bulges), per_arc) if any(bulges) else pts)
         return cache[key]
 
     @cached_property
@@ -396,26 +401,28 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
     # 3. mechanism panels in their host-edge frames
     tol = 1e-9 * solid.size
     edge_points: dict[tuple[str, int], list[tuple[float, int]]] = {}
-    vectors: list[tuple[int, int, np.ndarray]] = []
+    vectors: list[tuple[int, int, Any]] = []  # each edge's flat vector (x, y)
     # (mechanism index, PanelSpec, vertex ids, host face, crease ids, fold angle)
     mech_panels: list[tuple[int, Any, tuple[int, ...], str, tuple[int, int], float]] = []
-    for mi, mech in enumerate(mechs):
+    mech_specs = tuple(mech.panels(design.mechanisms[mi].param_dict) for mi, mech in enumerate(mechs))
+    for mi in range(len(mechs)):
         shared = None  # a corner a mechanism's panels share without a crease (a gusset's apex)
         spec_ids: list[tuple[Any, list[int]]] = []  # this mechanism's panels so far, for PanelSpec.on
-        for spec in mech.panels(design.mechanisms[mi].param_dict):
+        for spec in mech_specs[mi]:
             host, nb = spec.host
             k = solid.edge_index(host, nb)
             fh = unfold[host]
             kk = len(fh)
             ea, eb = fh[k], fh[(k + 1) % kk]
             ell = math.sqrt((eb[0] - ea[0]) * (eb[0] - ea[0]) + (eb[1] - ea[1]) * (eb[1] - ea[1]))  # |eb - ea|
-            xa = (ea - eb) / ell  # frame x: from the edge's end corner to its start
-            r_local = np.column_stack([xa, [-xa[1], xa[0]]])  # host-edge frame -> flat
+            xa0, xa1 = float(ea[0] - eb[0]) / ell, float(ea[1] - eb[1]) / ell  # frame x: from the edge's end corner to its start
+            r_local = np.array([[xa0, -xa1], [xa1, xa0]])  # host-edge frame -> flat
             ids: list[int] = []
             # a panel on another of the mechanism's panels (PanelSpec.on) shares its points with it
             common = {} if spec.on is None else dict(zip(spec_ids[spec.on][0].outline.points, spec_ids[spec.on][1]))
             for x, y in spec.outline.points:
-                same = next((i for (ox, oy), i in common.items() if abs(x - ox) <= tol and abs(y - oy) <= tol), None)
+                same = None if not common else next(
+                    (i for (ox, oy), i in common.items() if abs(x - ox) <= tol and abs(y - oy) <= tol), None)
                 if same is not None:
                     ids.append(same)
                 elif abs(y) <= tol:
@@ -441,19 +448,22 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
                     ids[k_shared] = shared
             pts = np.array(spec.outline.points)
             n = len(ids)
-            steps = np.matmul(np.broadcast_to(r_local, (n, 2, 2)), (pts[[*range(1, n), 0]] - pts)[:, :, None])
+            steps = np.matmul(r_local, (np.concatenate((pts[1:], pts[:1])) - pts)[:, :, None])  # r_local broadcast
+            flat_steps = steps[:, :, 0].tolist()
             for e in range(n):  # each edge's vector in the flat (one 2x2 product each, as r_local @ v)
-                vectors.append((ids[e], ids[(e + 1) % n], steps[e, :, 0]))
-
-            def find(xv, spec=spec, ids=ids):
-                best = min((abs(x - xv), i) for (x, y), i in zip(spec.outline.points, ids) if abs(y) <= tol)
-                if best[0] > 1e3 * tol:
-                    raise AssertionError(f"{spec.role}: hinge end {xv} is not a base vertex")
-                return best[1]
+                vectors.append((ids[e], ids[(e + 1) % n], flat_steps[e]))
 
             if spec.on is not None:  # its crease is its first edge, the other way round in its parent
                 mech_panels.append((mi, spec, tuple(ids), host, (ids[1], ids[0]), spec.fold_angle))
                 continue
+            base = [(x, i) for (x, y), i in zip(spec.outline.points, ids) if abs(y) <= tol]  # on the host edge
+
+            def find(xv, spec=spec, base=base):
+                best = min((abs(x - xv), i) for x, i in base)
+                if best[0] > 1e3 * tol:
+                    raise AssertionError(f"{spec.role}: hinge end {xv} is not a base vertex")
+                return best[1]
+
             h0, h1 = spec.hinge
             # in the host's counter-clockwise order the edge runs x = ell -> 0
             angle = solid.fold_angle(host, spec.lands_on) if spec.lands_on == nb else spec.fold_angle
@@ -465,18 +475,19 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
         fc = unfold[f]
         kf = len(fc)
         loop: list[int] = []
+        corners = fc.tolist()
         for k in range(kf):
-            a, b = fc[k], fc[(k + 1) % kf]
-            ell = math.sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]))  # |b - a|
-            d = (b - a) / ell
+            (ax, ay), (bx, by) = corners[k], corners[(k + 1) % kf]
+            ell = math.sqrt((bx - ax) * (bx - ax) + (by - ay) * (by - ay))  # |b - a|
+            dx, dy = (bx - ax) / ell, (by - ay) / ell
             stops = [(0.0, vid[(f, k)])] + sorted(edge_points.get((f, k), [])) + [(ell, vid[(f, (k + 1) % kf)])]
             for (l0, i0), (l1, i1) in zip(stops, stops[1:]):
-                vectors.append((i0, i1, d * (l1 - l0)))
+                vectors.append((i0, i1, (dx * (l1 - l0), dy * (l1 - l0))))
             loop.extend(i for _, i in stops[:-1])
         trunk_loops[f] = loop
 
     # 5. Poisson solve: p_j - p_i = e_ij for every edge, p_0 fixed at the origin
-    uniq: dict[tuple[int, int], np.ndarray] = {}
+    uniq: dict[tuple[int, int], Any] = {}
     for i, j, v in vectors:
         if (j, i) in uniq or (i, j) in uniq:
             continue
@@ -520,7 +531,9 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
         motions.append(_frame_motion(solid, pn.face, xy[vid[(pn.face, 0)]]) if pn.parent is None
                        else motions[pn.parent] @ turns[k])
     cuts = _inner_cuts(mechs, design, solid, unfold, vid, xy, index_of)
-    return Pattern(design, frozen(xy), tuple(panels), tuple(frozen(mm) for mm in motions), residual, cuts=cuts)
+    pattern = Pattern(design, frozen(xy), tuple(panels), tuple(frozen(mm) for mm in motions), residual, cuts=cuts)
+    pattern.cached(MECHANISM_PANELS, lambda: mech_specs)  # kept for its zones, and its board layouts' zones
+    return pattern
 
 
 @lru_cache(maxsize=1024)

@@ -79,16 +79,24 @@ class SampledOutlines:
         self.hi[t, p] = np.stack([c.max(axis=1) for c in coords], axis=-1)
         self.done[t, p] = True
 
+    def steps_near(self, active: np.ndarray, a: np.ndarray, b: np.ndarray, margin: float) -> np.ndarray:
+        """Per step and pair (``active``: steps x pairs, the pairs active in each
+        step): may the two outlines' boxes meet in that step? (Where not, they lie
+        apart for certain, all step long.)"""
+        sl, sh = self.step_lo, self.step_hi
+        return (np.minimum(sh[:, a], sh[:, b]) - np.maximum(sl[:, a], sl[:, b]) > -margin).all(axis=2) & active
+
     def boxes_meet(self, active: np.ndarray, a: np.ndarray, b: np.ndarray, margin: float,
-                   span: int = 0) -> np.ndarray:
+                   span: int = 0, near: np.ndarray | None = None) -> np.ndarray:
         """Per sample ``t`` and pair ``q`` of panels ``a[q]``, ``b[q]`` active in
         its step (``active``: steps x pairs): do the bounding boxes of the two
         outlines, each over samples ``t .. t + span`` of one step, overlap by
         more than ``-margin`` along every axis? (T - span, Q); False where the
-        pair is not active."""
+        pair is not active. ``near`` is :meth:`steps_near` of the same, when
+        already known."""
         out = np.zeros((self.done.shape[0] - span, len(a)), bool)
-        sl, sh = self.step_lo, self.step_hi
-        near = (np.minimum(sh[:, a], sh[:, b]) - np.maximum(sl[:, a], sl[:, b]) > -margin).all(axis=2) & active
+        if near is None:
+            near = self.steps_near(active, a, b, margin)
         ks, qs = np.nonzero(near)  # the rest lie apart for certain, all step long
         if not len(ks):
             return out
@@ -96,8 +104,7 @@ class SampledOutlines:
         t0 = (ks[:, None] * self.per + j[None]).ravel()
         q = np.repeat(qs, len(j))
         t1, pa, pb = t0 + span, a[q], b[q]
-        for ts, ps in ((t0, pa), (t1, pa), (t0, pb), (t1, pb)):
-            self.ensure(ts, ps)
+        self.ensure(np.concatenate((t0, t1, t0, t1)), np.concatenate((pa, pa, pb, pb)))  # all at once
         lo, hi = self.lo, self.hi
         lo_a, hi_a = np.minimum(lo[t0, pa], lo[t1, pa]), np.maximum(hi[t0, pa], hi[t1, pa])
         lo_b, hi_b = np.minimum(lo[t0, pb], lo[t1, pb]), np.maximum(hi[t0, pb], hi[t1, pb])

@@ -59,6 +59,11 @@ def layers(seq: "FoldSequence") -> tuple[int, ...]:
             m1 = pat.motions[i]
             c = pat.panel_outline(i, 4).mean(axis=0)
             outward = pat.solid.normal(pat.panels[i].face)
+            # only the sign counts, and whether it is within tol of 0: first a quick float estimate
+            quick, bound = _quick_side(before, m1, c, outward)
+            if abs(quick) > pat.tol + bound:
+                side[i] = quick
+                continue
             side[i] = float((apply(before, c[None]) - apply(m1, c[None]))[0] @ outward)
             if abs(side[i]) <= pat.tol:  # slid in within the plane: free to stack where it works
                 side[i] = 1.0 if pat.panels[i].side == "outside" else -1.0
@@ -77,6 +82,19 @@ def layers(seq: "FoldSequence") -> tuple[int, ...]:
         for j, i in enumerate(st):
             layer[i] = ref - j  # outward = negative
     return tuple(layer)
+
+
+def _quick_side(before: np.ndarray, after: np.ndarray, c: np.ndarray, outward: np.ndarray) -> tuple[float, float]:
+    """How far flat point ``c`` moves along ``outward`` from motion ``before`` to
+    ``after``, in plain floats, and a bound (far above) on how far that lies from
+    the exact numpy value (whose sign :func:`layers` uses)."""
+    cx, cy = c.tolist()
+    mb, ma, n = np.asarray(before)[:3].tolist(), np.asarray(after)[:3].tolist(), outward.tolist()
+    d = sum(((mb[r][0] * cx + mb[r][1] * cy + mb[r][3]) - (ma[r][0] * cx + ma[r][1] * cy + ma[r][3])) * n[r]
+            for r in range(3))
+    size = abs(cx) + abs(cy) + max(abs(mb[r][3]) + abs(ma[r][3]) for r in range(3)) + 1.0
+    return d, 1e-9 * size
+
 
 def stack_depths(seq: "FoldSequence") -> tuple[int, ...]:
     """How many boards each panel lies out from (negative) or in from (positive)

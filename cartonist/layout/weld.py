@@ -24,8 +24,16 @@ def weld(flat_pts, flat_bulges, tol: float) -> tuple[np.ndarray, list[list[int]]
     verts: list[tuple[float, float]] = []
     grid: dict[tuple[int, int], list[int]] = {}
     tol2 = tol * tol
+    cells = grid.get
     for (x0, x1), (cx, cy) in zip(allp.tolist(), keys):
-        found = _welded(verts, grid, x0, x1, cx, cy, tol2)
+        found = -1  # the first vertex in the 3 x 3 cells about (cx, cy) within sqrt(tol2), or -1
+        for dx, dy in _AROUND:
+            for v in cells((cx + dx, cy + dy), ()):
+                if (verts[v][0] - x0) ** 2 + (verts[v][1] - x1) ** 2 <= tol2:
+                    found = v
+                    break
+            if found >= 0:
+                break
         if found < 0:
             found = len(verts)
             verts.append((x0, x1))
@@ -44,15 +52,8 @@ def weld(flat_pts, flat_bulges, tol: float) -> tuple[np.ndarray, list[list[int]]
     return (V, *split_tees(V, loops, bulges, tol))
 
 
-def _welded(verts, grid, x0: float, x1: float, cx: int, cy: int, tol2: float) -> int:
-    """The first vertex in the 3 x 3 grid cells about cell ``(cx, cy)`` within
-    ``sqrt(tol2)`` of ``(x0, x1)``, or -1."""
-    for dx in (-1, 0, 1):
-        for dy in (-1, 0, 1):
-            for v in grid.get((cx + dx, cy + dy), ()):
-                if (verts[v][0] - x0) ** 2 + (verts[v][1] - x1) ** 2 <= tol2:
-                    return v
-    return -1
+#: the 3 x 3 grid cells about a cell, in the order they are looked in
+_AROUND = tuple((dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1))
 
 
 def split_tees(V: np.ndarray, loops: list[list[int]], bulges: list[list[float]],
@@ -62,11 +63,12 @@ def split_tees(V: np.ndarray, loops: list[list[int]], bulges: list[list[float]],
     A vertex lies inside an edge when it is within ``tol`` of the edge's line
     and more than ``tol`` from either end along it; only the vertices in the
     edge's bounding box (grown by twice ``tol``) can, so only those are measured."""
-    used = np.array(sorted({v for lp in loops for v in lp}))
+    flat_a = [v for lp in loops for v in lp]
+    used = np.array(sorted(set(flat_a)))
     P = V[used]
-    ea = np.array([v for lp in loops for v in lp])
-    eb = np.array([lp[(k + 1) % len(lp)] for lp in loops for k in range(len(lp))])
-    straight = np.array([b == 0.0 for bl in bulges for b in bl])
+    ea = np.array(flat_a)
+    eb = np.array([v for lp in loops for v in lp[1:] + lp[:1]])
+    straight = np.array([b for bl in bulges for b in bl]) == 0.0
     d = V[eb] - V[ea]
     ell = np.hypot(d[:, 0], d[:, 1])
     safe = np.where(ell > 0, ell, 1.0)
@@ -94,17 +96,27 @@ def split_tees(V: np.ndarray, loops: list[list[int]], bulges: list[list[float]],
         start = stop
     out_loops, out_b = [], []
     k_all = 0
+    split = sorted(inside)  # the edges split, in loop order
+    at = 0
     for lp, bl in zip(loops, bulges):
+        m = len(lp)
+        if at == len(split) or split[at] >= k_all + m:  # no edge of this loop is split
+            out_loops.append(list(lp))
+            out_b.append(list(bl))
+            k_all += m
+            continue
         new_lp: list[int] = []
         new_b: list[float] = []
-        for k in range(len(lp)):
+        for k in range(m):
             new_lp.append(lp[k])
             new_b.append(bl[k])
             for v in inside.get(k_all, ()):
-                if v != lp[k] and v != lp[(k + 1) % len(lp)]:
+                if v != lp[k] and v != lp[(k + 1) % m]:
                     new_lp.append(v)
                     new_b.append(0.0)
             k_all += 1
+        while at < len(split) and split[at] < k_all:
+            at += 1
         out_loops.append(new_lp)
         out_b.append(new_b)
     return out_loops, out_b

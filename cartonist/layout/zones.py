@@ -34,38 +34,41 @@ def clip(poly: np.ndarray, a: np.ndarray, b: float) -> np.ndarray:
     scale = max(1.0, float(np.abs(poly).max()))
     f = poly @ a + b
     f = np.where(np.abs(f) <= 1e-9 * scale, 0.0, f)  # a vertex on the line is on it
+    pts, fs = np.asarray(poly, float).tolist(), f.tolist()  # plain floats: numpy's arithmetic, term for term
     out = []
-    n = len(poly)
+    n = len(pts)
     for k in range(n):
-        p, q = poly[k], poly[(k + 1) % n]
-        fp, fq = f[k], f[(k + 1) % n]
+        p, q = pts[k], pts[(k + 1) % n]
+        fp, fq = fs[k], fs[(k + 1) % n]
         if fp >= 0:
             out.append(p)
         if fp * fq < 0:
-            out.append(p + (q - p) * (fp / (fp - fq)))
+            w = fp / (fp - fq)
+            out.append([p[0] + (q[0] - p[0]) * w, p[1] + (q[1] - p[1]) * w])
     res = np.array(out) if out else np.zeros((0, 2))
     if len(res):  # no repeated points
-        keep = np.linalg.norm(res - np.roll(res, 1, axis=0), axis=1) > 1e-9 * scale
+        keep = np.linalg.norm(res - np.concatenate((res[-1:], res[:-1])), axis=1) > 1e-9 * scale
         res = res[keep]
     res = _drop_collinear(res, 1e-9 * scale)  # an edge on the line may double back: no spikes
     if len(res) < 3:
         return np.zeros((0, 2))
-    area = 0.5 * float(np.sum(res[:, 0] * np.roll(res[:, 1], -1) - np.roll(res[:, 0], -1) * res[:, 1]))
+    nxt = np.concatenate((res[1:], res[:1]))
+    area = 0.5 * float(np.sum(res[:, 0] * nxt[:, 1] - nxt[:, 0] * res[:, 1]))
     return res if abs(area) > 1e-12 * max(1.0, float(np.ptp(poly, axis=0).max()) ** 2) else np.zeros((0, 2))
 
 
 def _drop_collinear(pts: np.ndarray, tol: float) -> np.ndarray:
     """The polygon without vertices on the line through their neighbours (which
     also removes an edge that doubles back along itself)."""
-    left = list(pts)
+    left = pts.tolist()
     changed = True
     while changed and len(left) >= 3:
         changed = False
         for k in range(len(left)):
-            a, b, c = left[k - 1], left[k], left[(k + 1) % len(left)]
-            u, w = b - a, c - b
-            span = max(float(np.hypot(*u)), float(np.hypot(*w)), tol)
-            if abs(u[0] * w[1] - u[1] * w[0]) <= tol * span:
+            (ax, ay), (bx, by), (cx, cy) = left[k - 1], left[k], left[(k + 1) % len(left)]
+            ux, uy, wx, wy = bx - ax, by - ay, cx - bx, cy - by
+            span = max(float(np.hypot(ux, uy)), float(np.hypot(wx, wy)), tol)
+            if abs(ux * wy - uy * wx) <= tol * span:
                 del left[k]
                 changed = True
                 break
@@ -127,12 +130,17 @@ def pattern_zones(pattern: "Pattern") -> tuple[tuple[PanelZone, ...], ...]:
 
 
 def _zones(pattern: "Pattern") -> tuple[tuple[PanelZone, ...], ...]:
+    from cartonist.layout.pattern import MECHANISM_PANELS
+
     design = pattern.design
     solid = pattern.solid
     out: list[list[PanelZone]] = [[] for _ in pattern.panels]
-    for mi, spec in enumerate(design.mechanisms):
+    # the panel specs the layout was built from (a board's layout: its zero-thickness layout's)
+    built = (pattern.zero or pattern).cached(
+        MECHANISM_PANELS, lambda: tuple(design.bind(spec).panels(spec.param_dict) for spec in design.mechanisms))
+    for mi in range(len(design.mechanisms)):
         ids = [i for i, p in enumerate(pattern.panels) if p.mechanism == mi]
-        specs = design.bind(spec).panels(spec.param_dict)
+        specs = built[mi]
         if len(ids) != len(specs):  # pragma: no cover - the pattern is built from these specs
             continue
         for i, ps in zip(ids, specs):

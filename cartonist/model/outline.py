@@ -59,7 +59,7 @@ def segment_area(chord: float, bulge: float) -> float:
 def outline_area(points: np.ndarray, bulges: np.ndarray) -> float:
     """Area of a closed outline (positive when counter-clockwise)."""
     p = np.asarray(points, float)
-    q = np.roll(p, -1, axis=0)
+    q = np.concatenate((p[1:], p[:1]))  # each edge's end (np.roll(p, -1, axis=0))
     area = 0.5 * float(np.sum(p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]))
     for i in np.nonzero(bulges)[0]:
         chord = float(np.hypot(*(q[i] - p[i])))

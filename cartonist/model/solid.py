@@ -92,6 +92,19 @@ class Solid:
         return _newell(self.face(name))
 
     @_memo
+    def plane(self, name: str) -> tuple[np.ndarray, float]:
+        """The plane of a face: its outward unit normal ``n`` and ``d = n . corner 0``."""
+        n = self.normal(name)
+        return n, float(n @ self.face(name)[0])
+
+    @_memo
+    def reach_beyond(self, name: str, other: str) -> float:
+        """How far the face ``name`` reaches out beyond the plane of ``other`` (its
+        corners' largest distance out from it; at most 0 when that plane bounds it)."""
+        n, d = self.plane(other)
+        return float((np.asarray(self.face(name), float) @ n).max() - d)
+
+    @_memo
     def frame(self, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Origin (corner 0), u (along edge 0), v and outward normal of a face."""
         c = self.face(name)

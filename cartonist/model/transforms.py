@@ -89,7 +89,9 @@ def axes_rotations(directions: np.ndarray, points: np.ndarray, angles_deg: np.nd
     t = np.radians(np.asarray(angles_deg, float))
     s = np.sin(t)[..., None, None]
     c = np.cos(t)[..., None, None]
-    r = np.eye(3) + s * kx + (1 - c) * (kx @ kx)  # (K, A, 3, 3)
+    r = s * kx  # (K, A, 3, 3): I + s K + (1 - c) K^2 in place (s K + I is the same sum as I + s K)
+    r += np.eye(3)
+    r += (1 - c) * (kx @ kx)
     m = np.zeros(r.shape[:-2] + (4, 4))
     m[..., :3, :3] = r
     m[..., :3, 3] = pt - (r @ pt[:, :, None])[..., 0]
