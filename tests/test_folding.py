@@ -120,7 +120,7 @@ def _check_states(p):
             if x.parent is not None:
                 a, b = x.crease
                 # the hinge: the crease line at the board's mid-plane (the printed side at caliper 0)
-                axis = np.column_stack([v[[a, b]], np.full(2, -p.hinge_depth)])
+                axis = np.column_stack([v[[a, b]], np.full(2, -p.hinge_depths[i])])
                 mine = axis @ m[:3, :3].T + m[:3, 3]
                 par = mot[k, x.parent]
                 theirs = axis @ par[:3, :3].T + par[:3, 3]

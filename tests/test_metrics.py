@@ -175,7 +175,7 @@ def _reference_steps(p, level=3):
                 a = p.panels[a].parent
             ma = mot[a]
             # the hinge: the crease line at the board's mid-plane (depth 0 at caliper 0)
-            c0, c1 = (ma[:3, :3] @ np.array([*v[c], -p.hinge_depth]) + ma[:3, 3] for c in p.panels[a].crease)
+            c0, c1 = (ma[:3, :3] @ np.array([*v[c], -p.hinge_depths[a]]) + ma[:3, 3] for c in p.panels[a].crease)
             axis = (c1 - c0) / np.linalg.norm(c1 - c0)
             q, w = M.polygon_quadrature(p.panel_outline(i, 32), level)
             x = q @ mot[i][:3, :2].T + mot[i][:3, 3] - c0

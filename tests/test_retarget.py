@@ -268,15 +268,8 @@ def test_retarget_pictures_script(tmp_path):
 
 
 def _gusset_design():
-    # the gusset folds flat (180 degrees): caliper 0 only, for now
+    # the zero-thickness gusset (the paper's model); in a board: tests/test_gusset_board.py
     return retarget(synthesize((120, 80, 50), seed=7, board="zero").design, Target(crease_corner=("front", "right")))
-
-
-def test_a_crease_corner_in_a_board_names_caliper_0():
-    d = synthesize((120, 80, 50), seed=7).design
-    assert d.caliper > 0
-    with pytest.raises(RetargetError, match="flat-folded.*caliper 0"):
-        retarget(d, Target(crease_corner=("front", "right")))
 
 
 def test_crease_corner_closes_the_corner_with_a_folding_gusset():

@@ -20,7 +20,7 @@ from cartonist.cli.main import main
 from cartonist.kernel.boards import board_problems
 from cartonist.layout.build import build_pattern
 from cartonist.layout.thick import bends
-from cartonist.make.retarget import RetargetError, Target, retarget
+from cartonist.make.retarget import Target, retarget
 
 DIMS = (120, 80, 50)
 STEP = Target(step=("front", 30, 20))
@@ -55,12 +55,6 @@ def test_a_stepped_carton_in_a_board_passes_the_board_audit(seed, caliper):
     normal /= np.linalg.norm(normal)
     assert abs(float((p_in - riser_plane[0]) @ normal)) == pytest.approx(out + caliper)  # the tread stops t short
     assert abs(float((c_in - riser_plane[0]) @ normal)) == pytest.approx(out, abs=1e-6)  # the riser's inside there
-
-
-def test_a_crease_corner_in_a_board_still_names_caliper_0():
-    d = synthesize(DIMS, seed=7).design
-    with pytest.raises(RetargetError, match="flat-folded.*caliper 0"):
-        retarget(d, Target(crease_corner=("front", "right")))
 
 
 def test_cli_retargets_a_board_design_onto_a_step(tmp_path, capsys):

@@ -64,10 +64,12 @@ def _board(pattern, i: int, m: np.ndarray) -> TopoDS_Shape:
 def bend_shape(b: Bend, t: float) -> TopoDS_Shape:
     """An OCC solid of bend ``b`` in board ``t``."""
     p_in, p_out, c_out, c_in = b.section
-    if b.closed:
+    if b.closed or b.on_surface:  # part-folded, a flat fold's bend is the sector about its hinge too
         apex, p_out, c_out = (p_out, p_in, c_in) if b.valley else (p_in, p_out, c_out)
         d1, d2 = p_out - apex, c_out - apex
         mid = d1 / np.linalg.norm(d1) + d2 / np.linalg.norm(d2)
+        if np.linalg.norm(mid) < 1e-6 and b.bulge is not None:  # a half-round: its two sides opposite
+            mid = b.bulge
         mid = apex + t * mid / np.linalg.norm(mid)
         wire = BRepBuilderAPI_MakeWire()
         wire.Add(BRepBuilderAPI_MakeEdge(_pnt(apex), _pnt(p_out)).Edge())

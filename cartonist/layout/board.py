@@ -3,7 +3,7 @@
 The zero-thickness pattern of a design (every panel on its face of the
 cavity, the box asked for) is turned into the pattern of a board of caliper
 ``t`` whose folded *inside* is that cavity. Three rules, applied to every
-panel of every net and mechanism alike:
+panel of every net and mechanism alike (five rules):
 
 1. **Levels.** On each face the boards stack in the order the folding
    sequence brings them (:func:`cartonist.layout.stacking.stack_depths`,
@@ -35,6 +35,23 @@ panel of every net and mechanism alike:
    crease to crease at a square valley where it gains ``t`` at a square
    convex crease. A flap beside a valley stays on its parent's side of the
    valley's hinge line.
+5. **Flat folds and closures** (a corner gusset). A crease folded flat (180
+   degrees) turns about the surface its two sides fold onto, not the
+   mid-plane, with no strip: the flap lies on its parent's board and the bend
+   is a half-round of radius ``t`` beyond the crease. Its run is pulled back
+   ``t`` inside the boards standing on the box edge, so that half-round stays
+   clear of them, and the flap keeps to its parent's side of the parent's
+   other creases. A closure crease (two panels that fold onto each other
+   without hanging on each other: the fin's diagonal) is one line in the flat
+   and, across the stack, in the closed carton: each side's edge moves out by
+   half the flat gap their two crease chains leave; the bend is a half-round
+   about the seam where the two boards touch. Both panels are cut square
+   across the closure :data:`MIN_KNIFE` beyond the nearer of their ends at the
+   corner where it begins (a relief, as dies have at a gusset's corner). Rigid
+   boards cannot fold a thick gusset exactly: the outer layer wraps round the
+   inner, so the flat points of the seam land ``5 t / sqrt(2)`` apart along it
+   (at the least pull-backs); the model places the bend by the boards' end
+   faces, and real board takes the difference up in the fin.
 
 Laid out flat, each panel is its inside polygon shifted along the crease tree
 (pure translations: every crease keeps its direction), with the strips added
@@ -54,8 +71,10 @@ from dataclasses import replace
 import numpy as np
 
 from cartonist.errors import CartonistError
+from cartonist.layout.closures import clip_polygon, close_closures, relieve_closures
 from cartonist.layout.offset import dot3, move_edges, point_distance
 from cartonist.layout.weld import on_unit_line, split_tees, unit_line, weld
+from cartonist.model.board import crease_depth, is_flat_fold
 from cartonist.model.frozen import frozen
 from cartonist.model.transforms import apply, axes_rotations, hinge_axes
 
@@ -72,7 +91,10 @@ class CaliperError(CartonistError):
 
 
 def strip_width(t: float, angle_deg: float) -> float:
-    """Half the flat length of a bend of fold angle ``angle_deg`` in board ``t``."""
+    """Half the flat length of a bend of fold angle ``angle_deg`` in board ``t``
+    (none at a flat fold, which turns about a surface: rule 5)."""
+    if is_flat_fold(angle_deg):
+        return 0.0
     return 0.5 * t * math.tan(math.radians(abs(angle_deg)) / 2.0)
 
 
@@ -94,15 +116,14 @@ def compensate(pattern, caliper: float, depths):
     ``caliper`` 0 returns it.
 
     Raises:
-        CaliperError: for geometry not compensated yet (closure creases and flat
-            folds: a corner gusset) or a crease that vanishes in so thick a board.
+        CaliperError: for a crease that vanishes in so thick a board, or a panel
+            left wholly outside the cavity.
     """
     from cartonist.layout.pattern import Pattern
 
     t = float(caliper)
     if t == 0.0:
         return pattern
-    _check_supported(pattern)
     lay = _Layout(pattern, t, depths)
     V, loops, bulges = weld(lay.flat_pts, lay.flat_bulges, pattern.tol)
     from cartonist.layout.corners import chamfer_slivers
@@ -126,14 +147,6 @@ def compensate(pattern, caliper: float, depths):
     return Pattern(pattern.design, frozen(xy), tuple(panels), tuple(frozen(m) for m in motions),
                    pattern.layout_residual, caliper=t, levels=tuple(float(v) for v in lay.level),
                    strips=tuple(tuple(s) for s in strips), zero=pattern, cuts=cuts)
-
-
-def _check_supported(pattern) -> None:
-    if any(p.parent is not None and abs(p.fold_angle) >= 179.0 for p in pattern.panels):
-        raise CaliperError("board caliper is not yet compensated at flat-folded creases; use caliper 0 for this design")
-    if pattern.closure_panels:
-        raise CaliperError("board caliper is not yet compensated at closure creases (a corner gusset); "
-                           "use caliper 0 for this design")
 
 
 class _Layout:
@@ -239,12 +252,14 @@ class _Layout:
         w_of = [0.0] * len(runs)
         v_of = [0.0] * len(runs)  # a valley's pull-back: the flat part ends 2 w short of the inside corner
         fixed = [False] * len(runs)
-        for r, (i, ks, _g) in enumerate(runs):
+        for r, (i, ks, g) in enumerate(runs):
             creased = [k for k in ks if self.info[i][k][0] in ("crease", "slit")]
             if creased:
                 e_of[r] = min(level[self.other[(i, k)]] for k in creased)
                 fixed[r] = True
                 angles = [pat.panels[self.crease_of[(i, k)]].fold_angle for k in ks if (i, k) in self.crease_of]
+                if angles and all(is_flat_fold(a) for a in angles):  # rule 5: the bend stays inside the boards on g
+                    e_of[r] = self.innermost.get(g, 0.0) - t
                 w_of[r] = max((strip_width(t, a) for a in angles), default=0.0)
                 if angles and min(angles) < 0:  # rule 4: a valley
                     v_of[r] = 2.0 * w_of[r]
@@ -323,6 +338,21 @@ class _Layout:
 
     def _flat(self) -> None:
         """Each panel's flat polygon: moved edges, then shifted along the crease tree."""
+        self._translate()
+        if self.pattern.closure_panels:
+            close_closures(self)
+        self.flat_pts, self.flat_bulges = [], []
+        for i, p in enumerate(self.pattern.panels):
+            q, bl = move_edges(self.pts0[i], p.bulges, self.flat_shift[i], self.tol)
+            q, bl = self._clip(i, q, list(bl))
+            q, bl = self._short_of_valleys(i, q + self.trans[i], bl)
+            self.flat_pts.append(q)
+            self.flat_bulges.append(list(bl))
+        if self.pattern.closure_panels:
+            relieve_closures(self, MIN_KNIFE)
+
+    def _translate(self) -> None:
+        """Each panel's flat translation along the crease tree, and its crease's flat line."""
         pat, t = self.pattern, self.t
         n = len(pat.panels)
         trans = [(0.0, 0.0)] * n
@@ -344,24 +374,22 @@ class _Layout:
             f = float(self.flat_shift[par][kp])
             self.crease_line[c] = (((ax + bx) / 2 + tx + f * nx, (ay + by) / 2 + ty + f * ny), (ux, uy))
         self.trans = np.array(trans, float).reshape(n, 2)
-        self.flat_pts, self.flat_bulges = [], []
-        for i, p in enumerate(pat.panels):
-            q, bl = move_edges(self.pts0[i], p.bulges, self.flat_shift[i], self.tol)
-            q, bl = self._clip(i, q, list(bl))
-            q, bl = self._short_of_valleys(i, q + self.trans[i], bl)
-            self.flat_pts.append(q)
-            self.flat_bulges.append(list(bl))
 
     def _short_of_valleys(self, i: int, q: np.ndarray, bulges: list[float]):
         """Panel ``i``'s flat polygon kept on its parent's side of the hinge line of every
         valley crease of that parent but its own (rule 4): at a valley the parent's board
         ends short of the inside corner, and a flap hanging beside it (a glue tab at a
-        stepped wall's notch) would otherwise run past the hinge into its neighbour's flap."""
+        stepped wall's notch) would otherwise run past the hinge into its neighbour's flap.
+        A flat-folded flap (rule 5) keeps to its parent's side of every crease of that
+        parent: it lies on the parent's board, which ends there."""
         pat = self.pattern
         par = pat.panels[i].parent
-        if par is None or any(bulges) or not self.valleys:
+        if par is None or any(bulges):
             return q, bulges
-        for c in self.valleys:
+        lines = self.valleys
+        if is_flat_fold(pat.panels[i].fold_angle):
+            lines = lines + [c for c in range(len(pat.panels)) if pat.panels[c].parent == par and c not in lines]
+        for c in lines:
             if c == i or par not in (c, pat.panels[c].parent) or c not in self.crease_line:
                 continue
             (mx, my), (ux, uy) = self.crease_line[c]
@@ -372,7 +400,7 @@ class _Layout:
             b = -float(a[0] * mx + a[1] * my)
             if float((q @ a).max() + b) <= 10 * self.tol:
                 continue
-            q, bulges = _clip_polygon(q, a, b, self.tol)
+            q, bulges = clip_polygon(q, a, b, self.tol)
         return q, bulges
 
     def _clip(self, i: int, q: np.ndarray, bulges: list[float]):
@@ -412,7 +440,7 @@ class _Layout:
                 continue
             if any(bulges):  # arcs are kept whole; they lie inside faces
                 continue
-            q, bulges = _clip_polygon(q, a, b, self.tol)
+            q, bulges = clip_polygon(q, a, b, self.tol)
             if len(q) < 3:
                 raise CaliperError(f"{pat.panels[i].name} lies wholly outside the cavity across its edge with {g} "
                                    f"in a {self.t:g} mm board")
@@ -537,38 +565,18 @@ class _Layout:
         out: list[np.ndarray] = [np.eye(4)] * len(panels)
         out[root] = base
         hinged = [c for c, p in enumerate(panels) if p.parent is not None]
-        rot = dict(zip(hinged, _hinges(V, [panels[c] for c in hinged], t / 2)))
+        depth = [crease_depth(t, panels[c].fold_angle) for c in hinged]  # a flat fold turns about a surface
+        rot = dict(zip(hinged, _hinges(V, [panels[c] for c in hinged], depth)))
         for c, p in enumerate(panels):  # parents come first
             if p.parent is not None:
                 out[c] = out[p.parent] @ rot[c]
         return out
 
 
-def _clip_polygon(q: np.ndarray, a: np.ndarray, b: float, tol: float) -> tuple[np.ndarray, list[float]]:
-    """The part of straight polygon ``q`` where ``a . x + b <= 0``."""
-    out: list[np.ndarray] = []
-    n = len(q)
-    val = q @ a + b
-    for k in range(n):
-        p0, p1 = q[k], q[(k + 1) % n]
-        v0, v1 = val[k], val[(k + 1) % n]
-        if v0 <= tol:
-            out.append(p0)
-        if (v0 < -tol < tol < v1) or (v1 < -tol < tol < v0):
-            out.append(p0 + (p1 - p0) * (v0 / (v0 - v1)))
-    pts = np.array(out, float).reshape(-1, q.shape[1])
-    return pts, [0.0] * len(pts)
-
-
-def _point_segment(p, a, b) -> float:
-    d = b - a
-    s = float(np.clip((p - a) @ d / max(float(d @ d), 1e-300), 0.0, 1.0))
-    return float(np.linalg.norm(p - (a + s * d)))
-
-
-def _hinges(V: np.ndarray, panels, depth: float) -> list[np.ndarray]:
+def _hinges(V: np.ndarray, panels, depth) -> list[np.ndarray]:
     """Per panel of ``panels``, the rotation by its fold angle about its crease
-    (a flat line of ``V``) at height -depth (as ``HingeAxis.rotations``), all at once."""
+    (a flat line of ``V``) at height -depth (one per panel; as ``HingeAxis.rotations``),
+    all at once."""
     if not panels:
         return []
     ends = np.array([p.crease for p in panels], int).reshape(-1, 2)

@@ -29,8 +29,8 @@ def build_pattern(design: Design, check: bool = True, board: bool = True) -> Pat
     Raises:
         TypeError: not a Design.
         DesignError: if the design is invalid (see :meth:`Design.validate`).
-        CaliperError: geometry not yet compensated for a board (see
-            :mod:`cartonist.layout.board`).
+        CaliperError: geometry the board cannot make (a crease that vanishes
+            in so thick a board; see :mod:`cartonist.layout.board`).
     """
     zero = zero_pattern(design, check)
     return for_board(zero) if board else zero

@@ -107,13 +107,14 @@ class FoldSequence:
     @cached_property
     def _tree(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
         """The creased panels (indices), their hinge axes (directions and points:
-        each crease at the board's mid-plane) and, generation by generation
+        each crease at the board's mid-plane, a flat fold's at a surface) and, generation by generation
         from the root's children, the panels and their parents."""
         panels = self.pattern.panels
         hinged = [i for i, p in enumerate(panels) if p.parent is not None]
         v = self.pattern.vertices
         ends = np.array([panels[i].crease for i in hinged], int).reshape(-1, 2)
-        dirs, points = hinge_axes(v[ends[:, 0]], v[ends[:, 1]], self.pattern.hinge_depth)
+        dirs, points = hinge_axes(v[ends[:, 0]], v[ends[:, 1]],
+                                   np.array(self.pattern.hinge_depths, float)[np.array(hinged, int)])
         gen: dict[int, int] = {}
         levels: dict[int, list[int]] = {}
         for i, p in enumerate(panels):  # parents first

@@ -16,7 +16,7 @@ pure rotation ``Rx(angle)`` of the node about its local x axis. With
 
 the world pose of panel ``i`` is ``M_parent @ F_i Rx(angle_i) F_i^-1 =
 M_parent @ hinge_rotation(a, b, angle_i)`` (for a board, about the crease at
-its mid-plane, ``z = -caliper / 2``): exactly
+its mid-plane, ``z = -caliper / 2``, or at a flat fold the surface it folds onto): exactly
 :meth:`cartonist.layout.folding.FoldSequence.state_at`. :mod:`.assembly` builds this
 tree in build123d, :mod:`cartonist.api.viewer` animates it one ``rx`` track per
 crease.
@@ -59,9 +59,9 @@ class HingeTree:
     def frames(self) -> tuple[np.ndarray, ...]:
         """``F_i`` per panel, in flat coordinates (identity for the root)."""
         v = self.pattern.vertices
-        depth = self.pattern.hinge_depth  # a board's creases turn about its mid-plane
+        depths = self.pattern.hinge_depths  # a board's creases turn about its mid-plane (a flat fold's at a surface)
         out = []
-        for p in self.pattern.panels:
+        for p, depth in zip(self.pattern.panels, depths):
             f = np.eye(4) if p.crease is None else hinge_frame(v[p.crease[0]], v[p.crease[1]])
             if p.crease is not None and depth:
                 f[2, 3] = -depth

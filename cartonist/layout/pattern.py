@@ -25,6 +25,7 @@ import numpy as np
 
 from cartonist.design.design import Design
 from cartonist.layout.poisson import solve_positions
+from cartonist.model.board import crease_depth
 from cartonist.model.box import Dims
 from cartonist.model.frozen import frozen
 from cartonist.model.outline import outline_area, sample_outline
@@ -121,8 +122,14 @@ class Pattern:
 
     @property
     def hinge_depth(self) -> float:
-        """How far below the printed side the creases turn: the board's mid-plane."""
+        """How far below the printed side a crease not folded flat turns: the board's mid-plane."""
         return self.caliper / 2.0
+
+    @cached_property
+    def hinge_depths(self) -> tuple[float, ...]:
+        """Per panel, how far below the printed side its crease turns: the board's
+        mid-plane, or a surface at a flat fold (:func:`~cartonist.model.board.crease_depth`)."""
+        return tuple(crease_depth(self.caliper, p.fold_angle) for p in self.panels)
 
     def level(self, i: int) -> float:
         """Panel ``i``'s inside surface, out from its face of the cavity (mm)."""

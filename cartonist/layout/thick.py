@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cartonist.layout.board import move_edges
+from cartonist.model.board import is_flat_fold
 
 __all__ = ["Bend", "board_outline", "bends"]
 
@@ -36,7 +37,8 @@ class Bend:
     radius ``t`` when ``closed``, else the quadrilateral of the two end faces).
     Closed, the sector is about the inside corner; at a ``valley`` crease
     (folded the other way) it is about the outside corner, where the two
-    boards' printed sides meet."""
+    boards' printed sides meet. A flat fold turns about a surface (rule 5 of
+    :mod:`.board`), so its parent's and child's outside points are one."""
 
     panel: int  # the child panel of the crease
     start: np.ndarray  # 3D, on the parent's inside corner line
@@ -44,6 +46,14 @@ class Bend:
     section: np.ndarray  # (4, 3): parent inside, parent outside, child outside, child inside (at start)
     closed: bool
     valley: bool = False
+    #: a flat fold's: the unit direction in which its half-round bulges once its two
+    #: sides lie on each other (the sector is then a half-disc about their seam)
+    bulge: np.ndarray | None = None
+
+    @property
+    def on_surface(self) -> bool:
+        """Does the crease turn about a board surface (a flat fold), its two outside points one?"""
+        return bool(np.linalg.norm(self.section[1] - self.section[2]) <= 1e-9)
 
 
 def bends(pattern, motions: np.ndarray, closed: bool) -> list[Bend]:
@@ -88,7 +98,59 @@ def bends(pattern, motions: np.ndarray, closed: bool) -> list[Bend]:
         c_in = at(mc, a0 + w * n_out, -t)
         c_out = at(mc, a0 + w * n_out, 0.0)
         end = at(mp, b0 - w * n_out, -t)
-        out.append(Bend(c, p_in, end, np.array([p_in, p_out, c_out, c_in]), closed, p.fold_angle < 0))
+        flat = is_flat_fold(p.fold_angle)
+        if flat and p.fold_angle > 0:  # folded onto the unprinted side: the seam is there
+            p_in, p_out, c_out, c_in = p_out, p_in, c_in, c_out
+            end = at(mp, b0 - w * n_out, 0.0)
+        bulge = mp[:3, :2] @ n_out if flat else None
+        if flat and not closed and np.linalg.norm(c_in - p_in) <= pattern.tol:
+            continue  # a flat fold still flat has no bend yet
+        out.append(Bend(c, p_in, end, np.array([p_in, p_out, c_out, c_in]), closed, p.fold_angle < 0 or flat, bulge))
+    out.extend(_closure_bends(pattern, motions) if closed else [])
+    return out
+
+
+def _closure_bends(pattern, motions: np.ndarray) -> list[Bend]:
+    """The half-round bends of the closure creases (a gusset's diagonal), closed:
+    the two panels lie stacked, and the bend joins their end faces about the
+    seam where their boards touch, along the length both boards have there.
+
+    The two boards hang on different parents, so the points of the seam that the
+    flat joins lie a few calipers apart along it (rule 5 of :mod:`.board`): the
+    bend is placed by the boards' closed end faces, not by those points."""
+    t, v, out = pattern.caliper, pattern.vertices, []
+    for a, b, i, j in pattern.closures:
+        pa, pb = v[a], v[b]
+        d = (pb - pa) / np.linalg.norm(pb - pa)
+        lp = pattern.panels[i].vertices
+        k = lp.index(a)
+        n_out = (1.0 if lp[(k + 1) % len(lp)] == b else -1.0) * np.array([d[1], -d[0]])  # out of panel i
+        along = motions[i][:3, :2] @ d  # the seam's closed direction
+        faces, spans = [], []
+        for q in (i, j):
+            ext = _extent_on(board_outline(pattern, q)[0], pa, d, pattern.tol)
+            if ext is None:
+                break
+            m = motions[q]
+            at = [m[:3, :3] @ np.array([*(pa + s * d), z]) + m[:3, 3] for s in ext for z in (0.0, -t)]
+            faces.append((at[0], at[1]))  # a point of each face's line: printed, unprinted
+            spans.append(sorted((float(at[0] @ along), float(at[2] @ along))))
+        if len(spans) < 2:
+            continue
+        lo, hi = max(spans[0][0], spans[1][0]), min(spans[0][1], spans[1][1])
+        if hi - lo <= pattern.tol:
+            continue
+
+        def on(x, e, along=along):  # the point of the line through x along the seam at e
+            return x + (e - float(x @ along)) * along
+
+        gap, si, sj = min((float(np.linalg.norm(on(x, 0.0) - on(y, 0.0))), p, q)
+                          for p, x in enumerate(faces[0]) for q, y in enumerate(faces[1]))
+        if gap > 10 * pattern.tol:
+            continue  # not stacked (a state the folding sequence only passes through)
+        seam = on(faces[0][si], lo)
+        section = np.array([on(faces[0][1 - si], lo), seam, seam, on(faces[1][1 - sj], lo)])
+        out.append(Bend(i, seam, on(faces[0][si], hi), section, True, True, motions[i][:3, :2] @ n_out))
     return out
 
 

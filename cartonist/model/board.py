@@ -125,3 +125,23 @@ def as_board(board=None, *, caliper=None, grain: str | None = None) -> Board:
     elif grain is not None:
         base = Board(base.caliper, grain, base.name)
     return base
+
+
+#: a crease folded this far (degrees) or further is folded flat: its two sides lie on each other
+FLAT_FOLD = 179.0
+
+
+def is_flat_fold(angle_deg: float) -> bool:
+    """Is a crease of fold angle ``angle_deg`` folded flat (a reverse fold, a gusset's fin)?"""
+    return abs(angle_deg) >= FLAT_FOLD
+
+
+def crease_depth(caliper: float, angle_deg: float) -> float:
+    """How far below the printed side a crease of fold angle ``angle_deg`` turns in
+    board ``caliper``: the mid-plane, but at a flat fold the surface the two sides
+    fold onto (the printed side for a negative angle, where the printed sides meet;
+    the unprinted side, ``caliper`` down, for a positive one), so that the folded
+    flap lies on its parent's board and not half a board into it."""
+    if not is_flat_fold(angle_deg):
+        return caliper / 2.0
+    return 0.0 if angle_deg < 0 else float(caliper)

@@ -57,10 +57,10 @@ class HingeAxis:
         return m
 
 
-def hinge_axes(a, b, depth: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+def hinge_axes(a, b, depth=0.0) -> tuple[np.ndarray, np.ndarray]:
     """The axes of the flat lines ``a[j] -> b[j]`` ((A, 2) each) at height
-    ``-depth``: their directions and points (A, 3), as :class:`HingeAxis` holds
-    them (to the bit), for :func:`axes_rotations`."""
+    ``-depth`` (one depth, or one per line): their directions and points (A, 3),
+    as :class:`HingeAxis` holds them (to the bit), for :func:`axes_rotations`."""
     a = np.asarray(a, float).reshape(-1, 2)
     b = np.asarray(b, float).reshape(-1, 2)
     d = np.zeros((len(a), 3))
@@ -68,7 +68,8 @@ def hinge_axes(a, b, depth: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     directions = d / np.linalg.norm(d, axis=1)[:, None]
     points = np.zeros((len(a), 3))
     points[:, :2] = a
-    points[:, 2] = -depth if depth else 0.0
+    dep = np.asarray(depth, float)
+    points[:, 2] = np.where(dep != 0.0, -dep, 0.0)  # no -0.0
     return directions, points
 
 
