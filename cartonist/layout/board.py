@@ -2,8 +2,8 @@
 
 The zero-thickness pattern of a design (every panel on its face of the
 cavity, the box asked for) is turned into the pattern of a board of caliper
-``t`` whose folded *inside* is that cavity. Three rules, applied to every
-panel of every net and mechanism alike (five rules):
+``t`` whose folded *inside* is that cavity. Five rules, applied to every
+panel of every net and mechanism alike:
 
 1. **Levels.** On each face the boards stack in the order the folding
    sequence brings them (:func:`cartonist.layout.stacking.stack_depths`,
@@ -150,7 +150,7 @@ def compensate(pattern, caliper: float, depths):
 
 
 class _Layout:
-    """Rules 1 to 4 of the module doc on the zero-thickness ``pattern``: levels,
+    """Rules 1 to 5 of the module doc on the zero-thickness ``pattern``: levels,
     every edge's move, and each panel's flat polygon."""
 
     def __init__(self, pattern, t: float, depths) -> None:
