@@ -123,11 +123,6 @@ class Pattern:
     #: cut lines inside panels, on no outline (a tongue's slot; see :class:`InnerCut`)
     cuts: tuple[InnerCut, ...] = ()
 
-    @property
-    def hinge_depth(self) -> float:
-        """How far below the printed side a crease not folded flat turns: the board's mid-plane."""
-        return self.caliper / 2.0
-
     @cached_property
     def hinge_depths(self) -> tuple[float, ...]:
         """Per panel, how far below the printed side its crease turns: the board's
