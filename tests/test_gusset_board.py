@@ -20,7 +20,6 @@ from hypothesis import strategies as st
 from cartonist import synthesize
 from cartonist.checks.audit import audit
 from cartonist.checks.knives import knife_segments
-from cartonist.cli.main import main
 from cartonist.kernel.boards import bend_shape, board_problems, volume
 from cartonist.layout.board import MIN_KNIFE
 from cartonist.layout.build import build_pattern
@@ -29,6 +28,7 @@ from cartonist.layout.thick import bends, board_outline
 from cartonist.make.retarget import RetargetError, Target, retarget
 from cartonist.model.board import crease_depth
 from cartonist.model.transforms import apply
+from tests.test_valley_board import cli_retarget
 
 DIMS = (120, 80, 50)
 CORNER = Target(crease_corner=("front", "right"))
@@ -143,12 +143,6 @@ def test_every_gusset_that_retargets_at_caliper_0_does_in_a_board(seed, caliper)
 
 
 def test_cli_retargets_a_board_design_with_a_crease_corner(tmp_path, capsys):
-    src = tmp_path / "src"
-    assert main(["generate", "120x80x50", "--seed", "7", "-o", str(src), "--formats", "fold"]) == 0
-    capsys.readouterr()
-    out = tmp_path / "gusset"
-    assert main(["retarget", str(src / "design.json"), "--crease-corner", "front,right", "-o", str(out),
-                 "--formats", "dxf,fold,step"]) == 0
-    text = capsys.readouterr().out
+    out, text = cli_retarget(tmp_path, capsys, 7, ["--crease-corner", "front,right"], "dxf,fold,step")
     assert "board audit: passes" in text and "closed by a crease" in text
     assert (out / "folded.step").stat().st_size > 0 and (out / "pattern.dxf").stat().st_size > 0

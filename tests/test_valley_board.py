@@ -57,12 +57,18 @@ def test_a_stepped_carton_in_a_board_passes_the_board_audit(seed, caliper):
     assert abs(float((c_in - riser_plane[0]) @ normal)) == pytest.approx(out, abs=1e-6)  # the riser's inside there
 
 
-def test_cli_retargets_a_board_design_onto_a_step(tmp_path, capsys):
+def cli_retarget(tmp_path, capsys, seed: int, target: list[str], formats: str):
+    """``cartonist generate 120x80x50 --seed SEED`` in the default board, then
+    ``cartonist retarget`` of its design with the ``target`` options: the
+    retargeted folder and what the command printed."""
     src = tmp_path / "src"
-    assert main(["generate", "120x80x50", "--seed", "3", "-o", str(src), "--formats", "fold"]) == 0
+    assert main(["generate", "120x80x50", "--seed", str(seed), "-o", str(src), "--formats", "fold"]) == 0
     capsys.readouterr()
-    out = tmp_path / "step"
-    assert main(["retarget", str(src / "design.json"), "--step", "front:30x20", "-o", str(out),
-                 "--formats", "svg,dxf"]) == 0
-    said = capsys.readouterr().out
+    out = tmp_path / "retargeted"
+    assert main(["retarget", str(src / "design.json"), *target, "-o", str(out), "--formats", formats]) == 0
+    return out, capsys.readouterr().out
+
+
+def test_cli_retargets_a_board_design_onto_a_step(tmp_path, capsys):
+    out, said = cli_retarget(tmp_path, capsys, 3, ["--step", "front:30x20"], "svg,dxf")
     assert "board audit: passes" in said and (out / "pattern.dxf").stat().st_size > 0

@@ -189,14 +189,16 @@ def check_closed(pattern: Pattern) -> list[Check]:
     for a, b, i, j in pattern.closures:
         seg_i = apply(pattern.motions[i], pattern.vertices[[a, b]])
         seg_j = apply(pattern.motions[j], pattern.vertices[[a, b]])
+        rel = seg_j - seg_i
         if pattern.caliper > 0:  # stacked boards: the two edges on one line across the stack, 2 t apart at most
             along = (seg_i[1] - seg_i[0]) / np.linalg.norm(seg_i[1] - seg_i[0])
             normal = np.asarray(pattern.motions[i], float)[:3, 2]
-            rel = seg_j - seg_i
-            rel_in = rel - np.outer(rel @ along, along) - np.outer(rel @ normal, normal)
-            if np.abs(rel_in).max() > tol or np.abs(rel @ normal).max() > 2 * pattern.caliper + tol:
-                open_closures.append(f"{pattern.panels[i].name} / {pattern.panels[j].name}")
-        elif np.abs(seg_i - seg_j).max() > tol:
+            off = rel @ normal
+            rel = rel - np.outer(rel @ along, along) - np.outer(off, normal)  # what is left within the faces' plane
+            is_open = np.abs(off).max() > 2 * pattern.caliper + tol
+        else:
+            is_open = False
+        if is_open or np.abs(rel).max() > tol:
             open_closures.append(f"{pattern.panels[i].name} / {pattern.panels[j].name}")
     out.append(_check("closed: closure creases (panels joined without hanging on each other) meet", open_closures))
     uncovered = []

@@ -71,8 +71,8 @@ from dataclasses import replace
 import numpy as np
 
 from cartonist.errors import CartonistError
-from cartonist.layout.closures import clip_polygon, close_closures, relieve_closures
-from cartonist.layout.offset import dot3, move_edges, point_distance
+from cartonist.layout.closures import close_closures, relieve_closures
+from cartonist.layout.offset import clip_polygon, dot3, move_edges, point_distance
 from cartonist.layout.weld import on_unit_line, split_tees, unit_line, weld
 from cartonist.model.board import crease_depth, is_flat_fold
 from cartonist.model.frozen import frozen
@@ -345,8 +345,7 @@ class _Layout:
     def _flat(self) -> None:
         """Each panel's flat polygon: moved edges, then shifted along the crease tree."""
         self._translate()
-        if self.pattern.closure_panels:
-            close_closures(self)
+        close_closures(self)  # rule 5 (nothing to do without closure creases)
         self.flat_pts, self.flat_bulges = [], []
         for i, p in enumerate(self.pattern.panels):
             q, bl = move_edges(self.pts0[i], p.bulges, self.flat_shift[i], self.tol)
@@ -354,8 +353,7 @@ class _Layout:
             q, bl = self._short_of_valleys(i, q + self.trans[i], bl)
             self.flat_pts.append(q)
             self.flat_bulges.append(list(bl))
-        if self.pattern.closure_panels:
-            relieve_closures(self, MIN_KNIFE)
+        relieve_closures(self, MIN_KNIFE)
 
     def _translate(self) -> None:
         """Each panel's flat translation along the crease tree, and its crease's flat line."""

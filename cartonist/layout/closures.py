@@ -16,7 +16,9 @@ import math
 
 import numpy as np
 
-__all__ = ["clip_polygon", "close_closures", "closure_edges", "relieve_closures"]
+from cartonist.layout.offset import clip_polygon
+
+__all__ = ["close_closures", "closure_edges", "relieve_closures"]
 
 
 def closure_edges(lay, i: int, j: int) -> tuple[int, int]:
@@ -80,19 +82,3 @@ def relieve_closures(lay, min_knife: float) -> None:
             q = lay.flat_pts[c]
             if float((q @ -e).max() + b) > 10 * lay.tol:
                 lay.flat_pts[c], lay.flat_bulges[c] = clip_polygon(q, -e, b, lay.tol)
-
-
-def clip_polygon(q: np.ndarray, a: np.ndarray, b: float, tol: float) -> tuple[np.ndarray, list[float]]:
-    """The part of straight polygon ``q`` where ``a . x + b <= 0``."""
-    out: list[np.ndarray] = []
-    n = len(q)
-    val = q @ a + b
-    for k in range(n):
-        p0, p1 = q[k], q[(k + 1) % n]
-        v0, v1 = val[k], val[(k + 1) % n]
-        if v0 <= tol:
-            out.append(p0)
-        if (v0 < -tol < tol < v1) or (v1 < -tol < tol < v0):
-            out.append(p0 + (p1 - p0) * (v0 / (v0 - v1)))
-    pts = np.array(out, float).reshape(-1, q.shape[1])
-    return pts, [0.0] * len(pts)

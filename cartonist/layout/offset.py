@@ -3,7 +3,8 @@
 :func:`move_edges` moves each edge of a counter-clockwise polygon outward by
 its own amount (:mod:`cartonist.layout.board` moves a panel's edges to their
 inside lines and out across its crease strips; :mod:`cartonist.layout.thick`
-takes the strips back off). Plain floats: a polygon has a handful of
+takes the strips back off), and :func:`clip_polygon` keeps the part of a
+polygon on one side of a line. :func:`move_edges` works in plain floats: a polygon has a handful of
 vertices, where numpy's per-call cost would dominate; the arithmetic is
 numpy's, term for term, so the results are the same to the bit.
 """
@@ -14,7 +15,7 @@ import math
 
 import numpy as np
 
-__all__ = ["dot3", "move_edges", "point_distance"]
+__all__ = ["clip_polygon", "dot3", "move_edges", "point_distance"]
 
 
 def move_edges(points: np.ndarray, bulges, shifts, tol: float) -> tuple[np.ndarray, tuple[float, ...]]:
@@ -103,3 +104,19 @@ def _meet(ea, eb, tol: float) -> list[tuple[float, float]]:
         return [qb] if abs(sa - sb) <= tol else [(pax + sa_ * uax, pay + sa_ * uay), qb]
     s = ((pbx - pax) * uby - (pby - pay) * ubx) / cross
     return [(pax + s * uax, pay + s * uay)]
+
+
+def clip_polygon(q: np.ndarray, a: np.ndarray, b: float, tol: float) -> tuple[np.ndarray, list[float]]:
+    """The part of straight polygon ``q`` where ``a . x + b <= 0``."""
+    out: list[np.ndarray] = []
+    n = len(q)
+    val = q @ a + b
+    for k in range(n):
+        p0, p1 = q[k], q[(k + 1) % n]
+        v0, v1 = val[k], val[(k + 1) % n]
+        if v0 <= tol:
+            out.append(p0)
+        if (v0 < -tol < tol < v1) or (v1 < -tol < tol < v0):
+            out.append(p0 + (p1 - p0) * (v0 / (v0 - v1)))
+    pts = np.array(out, float).reshape(-1, q.shape[1])
+    return pts, [0.0] * len(pts)
