@@ -88,17 +88,19 @@ def overlapping_pairs(outlines, candidates, min_area: float) -> list[tuple[int, 
     """
     faces: dict[int, TopoDS_Shape] = {}
     polys: dict[int, object] = {}
-    boxes: dict[int, np.ndarray] = {}
+    boxes: dict[int, list[float]] = {}
     out = []
     for i, j in candidates:
         for k in (i, j):
             if k not in boxes:
                 pts = np.asarray(outlines[k][0], float)
-                boxes[k] = np.concatenate([pts.min(axis=0), pts.max(axis=0)])
-                polys[k] = _polygon(pts, outlines[k][1])
+                boxes[k] = np.concatenate([pts.min(axis=0), pts.max(axis=0)]).tolist()
         bi, bj = boxes[i], boxes[j]
         if bi[0] > bj[2] or bj[0] > bi[2] or bi[1] > bj[3] or bj[1] > bi[3]:
             continue
+        for k in (i, j):  # a polygon only for a panel whose box meets another's
+            if k not in polys:
+                polys[k] = _polygon(np.asarray(outlines[k][0], float), outlines[k][1])
         pi, pj = polys[i], polys[j]
         if pi is not None and pj is not None:
             a = float(pi.intersection(pj).area)  # type: ignore[attr-defined]

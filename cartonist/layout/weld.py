@@ -86,14 +86,10 @@ def split_tees(V: np.ndarray, loops: list[list[int]], bulges: list[list[float]],
     if not hit.any():
         return loops, bulges
     inside: dict[int, list[int]] = {}  # per edge split, its vertices in order along it
-    e_hit, c_hit, a_hit = e[hit].tolist(), cols[hit], along[hit]
-    start = 0
-    while start < len(e_hit):
-        stop = start
-        while stop < len(e_hit) and e_hit[stop] == e_hit[start]:
-            stop += 1
-        inside[e_hit[start]] = used[c_hit[start:stop][np.argsort(a_hit[start:stop])]].tolist()
-        start = stop
+    e_sel = e[hit]
+    order = np.lexsort((along[hit], e_sel))  # edge after edge, along each (stable: ties keep their order)
+    for k, v in zip(e_sel[order].tolist(), used[cols[hit][order]].tolist()):
+        inside.setdefault(k, []).append(v)
     out_loops, out_b = [], []
     k_all = 0
     split = sorted(inside)  # the edges split, in loop order

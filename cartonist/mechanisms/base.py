@@ -56,6 +56,7 @@ import numpy as np
 from cartonist.errors import CartonistError
 from cartonist.model.box import Dims
 from cartonist.model.outline import Outline
+from cartonist.model.solid import Solid
 
 if TYPE_CHECKING:  # pragma: no cover - types only
     from cartonist.layout.plan import Planner
@@ -105,6 +106,12 @@ class Param:
     since: int = 1
 
 
+#: each mechanism type's parameter ranges per site (:meth:`Mechanism._ranges`):
+#: synthesis binds the same few sites again and again
+_RANGES: dict = {}
+_RANGES_KEPT = 4096
+
+
 @dataclass(frozen=True)
 class Site:
     """Where a mechanism sits: ``face`` and its edge towards ``edge``.
@@ -124,8 +131,6 @@ class Site:
 
     @property
     def geometry(self):
-        from cartonist.model.solid import Solid
-
         return self.solid if self.solid is not None else Solid.box(self.dims)
 
     def edge_length(self, face: str, neighbour: str) -> float:
@@ -300,8 +305,16 @@ class Mechanism(ABC):
         return tuple(q.name for q in cls.PARAMS if q.since <= rules)
 
     def _ranges(self) -> dict[str, tuple[float, float]]:
+        """:meth:`ranges`, computed once per mechanism type and site (read it, never change it)."""
         if self._range_cache is None:
-            self._range_cache = self.ranges()
+            key = (type(self), self.site)
+            r = _RANGES.get(key)
+            if r is None:
+                r = self.ranges()
+                if len(_RANGES) >= _RANGES_KEPT:
+                    _RANGES.clear()
+                _RANGES[key] = r
+            self._range_cache = r
         return self._range_cache
 
     # -- declarations -------------------------------------------------
