@@ -25,10 +25,11 @@ from __future__ import annotations
 import heapq
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from cartonist.layout.crossing import chords_inside, overlap_on_cut_line, overlap_seen_along, padded, polygons_overlap
 from cartonist.layout.offset import dot3
 from cartonist.layout.sampled import SampledOutlines, placed_outline
 
@@ -127,8 +128,11 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
     pad = first[:, None] + np.minimum(np.arange(width)[None, :], np.array(sizes)[:, None] - 1)
     local[:, :, :2] = np.concatenate(outlines)[pad]
     # outward on the face is the panel's own +z, unless it was folded back over
-    flip = [1.0 if dot3(pat.motions[i][:3, 2].tolist(), pat.solid.normal(pat.panels[i].face).tolist()) >= 0 else -1.0
-            for i in range(n)]
+    outward: dict[str, list[float]] = {}
+    for p in pat.panels:
+        if p.face not in outward:
+            outward[p.face] = pat.solid.normal(p.face).tolist()
+    flip = [1.0 if dot3(pat.motions[i][:3, 2].tolist(), outward[p.face]) >= 0 else -1.0 for i, p in enumerate(pat.panels)]
     local[:, :, 2] = np.array([-layers[i] * eps * flip[i] for i in range(n)])[:, None]
     local[:, :, 3] = 1.0
     related = np.eye(n, dtype=bool)
@@ -144,73 +148,64 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
     all_ts, mot = seq.samples(samples_per_step)  # (T,), (T, P, 4, 4)
     step_of = np.repeat(np.arange(steps_n), per)
     placed = SampledOutlines(mot, local, per, margin)  # outlines placed at the samples, as needed
-    world = placed.world  # (T, P, W, 3)
     normal = mot[:, :, :3, 2]
-    origin = world[:, :, 0]
     iu = _pairs(n)
     keep = ~related[iu]
     a_idx, b_idx = iu[0][keep], iu[1][keep]
     moving = seq.moving_table  # (steps, P)
     active_step = moving[:, a_idx] | moving[:, b_idx]  # (steps, Q)
-    active = active_step[step_of]  # (T, Q)
     # the pairs' bounding boxes meet (only where the pair is active: nothing else is looked at)
     step_near = placed.steps_near(active_step, a_idx, b_idx, margin)
-    box = placed.boxes_meet(active_step, a_idx, b_idx, margin, near=step_near)
-    same_step = (step_of[:-1] == step_of[1:])[:, None]
+    ks, qs, meet = placed.boxes_meet(active_step, a_idx, b_idx, margin, spans=(0, 1) if corners else (0,),
+                                     near=step_near)  # (S, per) and (S, per - 1): per near step and pair, its samples
+    box = meet[0]
     near = box.copy()  # plane sides are needed one sample either side of a box hit
-    near[1:] |= box[:-1] & same_step
-    near[:-1] |= box[1:] & same_step
+    near[:, 1:] |= box[:, :-1]
+    near[:, :-1] |= box[:, 1:]
     if corners:  # and both samples where the boxes swept between them meet (a corner may pass between samples)
-        swept = placed.boxes_meet(active_step, a_idx, b_idx, margin, span=1, near=step_near)
-        near[1:] |= swept
-        near[:-1] |= swept
-    tt, qq = np.nonzero(near & active)
+        near[:, 1:] |= meet[1]
+        near[:, :-1] |= meet[1]
+    # the rows: each sample and pair near, in order of sample and pair
+    si, sj = np.nonzero(near)
+    key = (ks[si] * per + sj) * len(a_idx) + qs[si]
+    order = np.argsort(key)
+    row_key, box_hit = key[order], box[si[order], sj[order]]
+    tt, qq = np.divmod(row_key, len(a_idx))
     placed.ensure(np.concatenate((tt, tt)), np.concatenate((a_idx[qq], b_idx[qq])))
-    shape = box.shape
-    amax = np.zeros(shape)
-    amin = np.zeros(shape)
-    bmax = np.zeros(shape)
-    bmin = np.zeros(shape)
-    da_g = np.einsum("mwc,mc->mw", world[tt, a_idx[qq]] - origin[tt, b_idx[qq]][:, None], normal[tt, b_idx[qq]])
-    db_g = np.einsum("mwc,mc->mw", world[tt, b_idx[qq]] - origin[tt, a_idx[qq]][:, None], normal[tt, a_idx[qq]])
-    amax[tt, qq], amin[tt, qq] = da_g.max(axis=1), da_g.min(axis=1)
-    bmax[tt, qq], bmin[tt, qq] = db_g.max(axis=1), db_g.min(axis=1)
-    row_key = tt * len(a_idx) + qq  # ascending (np.nonzero goes row after row): where each (t, q) is
-    straddle = (amax > margin) & (amin < -margin) & (bmax > margin) & (bmin < -margin) & box & active
+    # per row (t, q) of the near pairs: each panel's extreme distances to the other's plane
+    wa_g, wb_g = placed.world(tt, a_idx[qq]), placed.world(tt, b_idx[qq])  # (M, W, 3)
+    da_g = np.einsum("mwc,mc->mw", wa_g - wb_g[:, :1], normal[tt, b_idx[qq]])
+    db_g = np.einsum("mwc,mc->mw", wb_g - wa_g[:, :1], normal[tt, a_idx[qq]])
+    amax, amin = da_g.max(axis=1), da_g.min(axis=1)
+    bmax, bmin = db_g.max(axis=1), db_g.min(axis=1)
+    straddle = (amax > margin) & (amin < -margin) & (bmax > margin) & (bmin < -margin) & box_hit
+    side_a = np.where(amin > margin, 1, np.where(amax < -margin, -1, 0))
+    side_b = np.where(bmin > margin, 1, np.where(bmax < -margin, -1, 0))
+    # each row's row at the sample before, in the same step (or none)
+    prev = np.full(len(tt), -1)
+    if len(tt):
+        pos = np.searchsorted(row_key, row_key - len(a_idx))
+        pos = np.minimum(pos, len(row_key) - 1)
+        hit = row_key[pos] == row_key - len(a_idx)
+        prev[hit] = pos[hit]
+    ok = (prev >= 0) & (tt > 0)
+    ok[ok] &= step_of[tt[ok] - 1] == step_of[tt[ok]]
+    jj = np.nonzero(ok)[0]
+    pj = prev[jj]
     # between two samples of a step, one panel went wholly from one side of the
     # other's plane to the other side while the other left its side too: they
     # passed through each other, if they overlap seen along the normal (a
     # swinging panel whose *plane* sweeps past a panel does not count)
-    side_a = np.where(amin > margin, 1, np.where(amax < -margin, -1, 0))
-    side_b = np.where(bmin > margin, 1, np.where(bmax < -margin, -1, 0))
-    flip_a = side_a[:-1] * side_a[1:] < 0
-    flip_b = side_b[:-1] * side_b[1:] < 0
-    left_a = (side_a[:-1] != 0) & (side_a[1:] != side_a[:-1])
-    left_b = (side_b[:-1] != 0) & (side_b[1:] != side_b[:-1])
-    flips = ((flip_a & left_b) | (flip_b & left_a)) & same_step & active[1:]
+    sa0, sa1, sb0, sb1 = side_a[pj], side_a[jj], side_b[pj], side_b[jj]
+    flips = jj[((sa0 * sa1 < 0) & (sb0 != 0) & (sb1 != sb0)) | ((sb0 * sb1 < 0) & (sa0 != 0) & (sa1 != sa0))]
     # between two samples of a step, a corner of one went through the other's
     # plane inside the other (kind 3)
-    prev = np.full(len(tt), -1)
-    if len(tt):
-        key = tt * len(a_idx) + qq  # (t, q) -> its row j, for the previous sample's row
-        order = np.argsort(key)
-        pos = np.searchsorted(key[order], key - len(a_idx))
-        pos = np.minimum(pos, len(key) - 1)
-        hit = key[order][pos] == key - len(a_idx)
-        prev[hit] = order[pos[hit]]
-    ok = (prev >= 0) & (tt > 0)
-    ok[ok] &= same_step[tt[ok] - 1, 0]
-    jj = np.nonzero(ok)[0]
-    pj = prev[jj]
-    corner_rows = jj[_corners_through(world, da_g, tt, jj, pj, a_idx[qq[jj]], b_idx[qq[jj]], normal, margin)
-                     | _corners_through(world, db_g, tt, jj, pj, b_idx[qq[jj]], a_idx[qq[jj]], normal, margin)] \
+    corner_rows = jj[_corners_through(placed, da_g, db_g, tt, jj, pj, a_idx[qq[jj]], b_idx[qq[jj]], normal, margin)] \
         if corners else jj[:0]
-    events = sorted([(int(t), 0, int(q)) for t, q in np.argwhere(straddle)]
-                    + [(int(t) + 1, 1, int(q)) for t, q in np.argwhere(flips)]
-                    + [(int(tt[j]), 3, int(qq[j])) for j in corner_rows])
-    designed = _Designed(pat, outlines, local[:, 0, 2], mot, step_of, margin, eps, layers, seq, all_ts)
-    queue = [(t, kind, q) for t, kind, q in events]
+    queue = [(t, kind, q) for kind, rows in ((0, np.nonzero(straddle)[0]), (1, flips), (3, corner_rows))
+             for t, q in zip(tt[rows].tolist(), qq[rows].tolist())]
     heapq.heapify(queue)
+    designed = _Designed(pat, outlines, local[:, 0, 2], mot, step_of, margin, eps, layers, seq, all_ts)
     scanned: set[int] = set()
     while queue:
         t, kind, q = heapq.heappop(queue)
@@ -225,10 +220,11 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
             sliver = 8 * eps * max(1, abs(layers[a]), abs(layers[b]))
             if kind == 0:
                 j = int(np.searchsorted(row_key, t * len(a_idx) + q))
-                found = _overlap_on_cut_line(world[t, a, :na], world[t, b, :nb], da_g[j, :na], db_g[j, :nb],
+                found = overlap_on_cut_line(wa_g[j, :na], wb_g[j, :nb], da_g[j, :na], db_g[j, :nb],
                                              normal[t, a], normal[t, b], sliver)
             elif kind == 1:
-                found = any(_overlap_seen_along(world[u, a, :na], world[u, b, :nb], normal[u, b]) for u in (t - 1, t))
+                found = any(overlap_seen_along(placed.world(u, a)[:na], placed.world(u, b)[:nb], normal[u, b])
+                            for u in (t - 1, t))
             else:  # a corner crossed between samples: where exactly, on finer samples
                 found = designed.corner_refined(outlines[a], a, outlines[b], b, all_ts[t - 1], all_ts[t])
             if found:
@@ -236,7 +232,7 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
                 if names is not None:  # a designed contact, unless the rest of either crosses the other
                     if q not in scanned:
                         scanned.add(q)
-                        hit = designed.scan(a, b, near[:, q] & active[:, q])
+                        hit = designed.scan(a, b, tt[qq == q])
                         if hit is not None:
                             heapq.heappush(queue, (max(hit, t), 2, q))
                     contact = Contact(k, (int(a), int(b)), names)
@@ -277,6 +273,7 @@ class _Designed:
         self.layers = layers
         self._zones = None
         self._accept: dict[tuple[int, int], list] = {}
+        self._cut: dict[tuple, Any] = {}  # the zones' widths and the outlines less them
         self._fine: dict[tuple[float, float], np.ndarray] = {}
 
     @property
@@ -294,23 +291,35 @@ class _Designed:
 
             keys = panel_keys(self.pat, b)
             tol = self.pat.tol
-            self._accept[key] = [z for z in self.zones[a] if keys & set(z.zone.contact)
-                                 and z.extent(self.outlines[a]) <= z.zone.reach + tol]
+            self._accept[key] = [z for k, z in enumerate(self.zones[a]) if keys & set(z.zone.contact)
+                                 and self._extent(a, k) <= z.zone.reach + tol]
         return self._accept[key]
+
+    def _extent(self, a: int, k: int) -> float:
+        """How wide zone ``k`` of panel ``a`` is on its outline (cached: pairs share it)."""
+        if (a, k) not in self._cut:
+            self._cut[a, k] = self.zones[a][k].extent(self.outlines[a])
+        return self._cut[a, k]
 
     def zones_of(self, a: int, b: int) -> tuple[str, str] | None:
         """The names of the zones of ``a`` and ``b`` that accept each other, or None."""
-        za, zb = self._accepting(a, b), self._accepting(b, a)
+        za = self._accepting(a, b)
+        zb = self._accepting(b, a) if za else None
         if not za or not zb:
             return None
         return (za[0].zone.name, zb[0].zone.name)
 
     def core(self, a: int, b: int) -> list[np.ndarray]:
-        """Panel ``a``'s (inset, flat) outline less its zones accepting ``b``."""
-        parts = [self.outlines[a]]
-        for z in self._accepting(a, b):
-            parts = [r for poly in parts for r in z.outside(poly)]
-        return parts
+        """Panel ``a``'s (inset, flat) outline less its zones accepting ``b`` (cached
+        by those zones)."""
+        zones = self._accepting(a, b)
+        key = (a, tuple(id(z) for z in zones))
+        if key not in self._cut:
+            parts = [self.outlines[a]]
+            for z in zones:
+                parts = [r for poly in parts for r in z.outside(poly)]
+            self._cut[key] = parts
+        return self._cut[key]
 
     def _refined_motions(self, t0: float, t1: float) -> np.ndarray:
         """Every panel's motions (REFINE + 1, P, 4, 4) at the fine samples
@@ -320,62 +329,65 @@ class _Designed:
             self._fine[key] = self.seq.motions_at(np.linspace(t0, t1, self.REFINE + 1))
         return self._fine[key]
 
-    def _world(self, poly: np.ndarray, i: int, ts: np.ndarray) -> np.ndarray:
-        return placed_outline(self.mot[ts, i, :3, :], poly, self.z[i])
-
-    def scan(self, a: int, b: int, active: np.ndarray) -> int | None:
+    def scan(self, a: int, b: int, ts: np.ndarray) -> int | None:
         """The first sample at which ``a`` less its zones crosses ``b``, or ``a``
-        crosses ``b`` less its zones, over the samples where the pair is active."""
-        ts = np.nonzero(active)[0]
-        if not len(ts):
-            return None
-        sliver = 8 * self.eps * max(1, abs(self.layers[a]), abs(self.layers[b]))
-        first = None
-        bodies = [(ca, self.outlines[b]) for ca in self.core(a, b)] + [(self.outlines[a], cb) for cb in self.core(b, a)]
-        for pa, pb in bodies:
-            hit = self._scan_pair(pa, a, pb, b, ts, sliver)
-            if hit is not None and (first is None or hit < first):
-                first = hit
-        return first
+        crosses ``b`` less its zones, over samples ``ts`` (ascending: where the pair is near).
 
-    def _scan_pair(self, pa, a, pb, b, ts, sliver) -> int | None:
-        wa, wb = self._world(pa, a, ts), self._world(pb, b, ts)
-        na, nb = self.mot[ts, a, :3, 2], self.mot[ts, b, :3, 2]
-        da = np.einsum("tnc,tc->tn", wa - wb[:, :1], nb)
-        db = np.einsum("tnc,tc->tn", wb - wa[:, :1], na)
+        Every such pair of outlines (a *body*) is looked at at once: each
+        outline padded to one width with repeats of its last point."""
+        bodies = [(ca, self.outlines[b]) for ca in self.core(a, b)] + [(self.outlines[a], cb) for cb in self.core(b, a)]
+        if not len(ts) or not bodies:
+            return None
         m = self.margin
-        side_a = np.where(da.min(axis=1) > m, 1, np.where(da.max(axis=1) < -m, -1, 0))
-        side_b = np.where(db.min(axis=1) > m, 1, np.where(db.max(axis=1) < -m, -1, 0))
+        sizes = [(len(pa), len(pb)) for pa, pb in bodies]
+        width = max(max(s) for s in sizes)
+        count = len(bodies)
+        ma, mb = self.mot[ts, a, :3, :], self.mot[ts, b, :3, :]
+        na, nb = ma[:, :, 2].copy(), mb[:, :, 2].copy()  # (T, 3)
+        # (2B, T, width, 3): the bodies' outlines of a, then of b, placed at the samples;
+        # each side's points, its distances to the other's plane, the normal of that plane
+        shape = (len(ts), count, width, 3)
+        w = np.concatenate((
+            placed_outline(ma, np.concatenate([padded(pa, width) for pa, _ in bodies]), self.z[a]).reshape(shape),
+            placed_outline(mb, np.concatenate([padded(pb, width) for _, pb in bodies]), self.z[b]).reshape(shape)),
+            axis=1).transpose(1, 0, 2, 3)
+        other = np.concatenate((np.arange(count, 2 * count), np.arange(count)))  # the other side of each
+        n = np.concatenate((np.broadcast_to(nb, (count,) + nb.shape), np.broadcast_to(na, (count,) + na.shape)))
+        d = _distances(w, w[other, :, :1], n)  # (2B, T, width)
+        side = np.where(d.min(axis=2) > m, 1, np.where(d.max(axis=2) < -m, -1, 0))  # (2B, T)
         # consecutive samples of one step
         pair = np.zeros(len(ts), bool)
         pair[1:] = (np.diff(ts) == 1) & (self.step_of[ts[1:]] == self.step_of[ts[:-1]])
-
-        def went(d):
-            out = np.zeros(len(ts), bool)
-            out[1:] = (((d[:-1] > m) & (d[1:] < -m)) | ((d[:-1] < -m) & (d[1:] > m))).any(axis=1)
-            return out
-
-        flip_a = np.zeros(len(ts), bool)
-        flip_b = np.zeros(len(ts), bool)
-        flip_a[1:] = (side_a[:-1] * side_a[1:] < 0) & (side_b[:-1] != 0) & (side_b[1:] != side_b[:-1])
-        flip_b[1:] = (side_b[:-1] * side_b[1:] < 0) & (side_a[:-1] != 0) & (side_a[1:] != side_a[:-1])
-        straddle = (side_a == 0) & (side_b == 0)
-        corner_a, corner_b = went(da) & pair, went(db) & pair
-        for c, (wp, dp, wq, nq) in ((corner_a, (wa, da, wb, nb)), (corner_b, (wb, db, wa, na))):
-            xs = np.nonzero(c)[0]
-            if len(xs):  # the chords' crossings inside the other: a quick test, refined below
-                c[xs] = _chords_inside(wp[xs - 1], wp[xs], dp[xs - 1], dp[xs], wq[xs], nq[xs], m)
-        for x in np.nonzero(straddle | ((flip_a | flip_b | corner_a | corner_b) & pair))[0]:
+        # one went through the other's plane while the other left its side
+        through = side[:, :-1] * side[:, 1:] < 0
+        left = (side[:, :-1] != 0) & (side[:, 1:] != side[:, :-1])
+        flip = np.zeros((count, len(ts)), bool)
+        flip[:, 1:] = (through[:count] & left[count:]) | (through[count:] & left[:count])
+        straddle = (side[:count] == 0) & (side[count:] == 0)
+        # a corner of either crossed the other's plane inside it (the quick test of the chords)
+        kk, xs = np.nonzero(_went(d, m) & pair)
+        corner = np.zeros((2 * count, len(ts)), bool)
+        if len(kk):
+            inside = chords_inside(w[kk, xs - 1], w[kk, xs], d[kk, xs - 1], d[kk, xs], w[other[kk], xs], n[kk, xs], m)
+            corner[kk[inside], xs[inside]] = True
+        corner = corner[:count] | corner[count:]
+        wa, wb, da, db = w[:count], w[count:], d[:count], d[count:]
+        look = straddle | ((flip | corner) & pair)
+        sliver = 8 * self.eps * max(1, abs(self.layers[a]), abs(self.layers[b]))
+        for x in np.nonzero(look.any(axis=0))[0]:  # the first sample where a body crosses
             t = int(ts[x])
-            if straddle[x] and _overlap_on_cut_line(wa[x], wb[x], da[x], db[x], na[x], nb[x], sliver):
-                return t
-            if not pair[x]:
-                continue
-            if (flip_a[x] or flip_b[x]) and any(_overlap_seen_along(wa[u], wb[u], nb[u]) for u in (x - 1, x)):
-                return t
-            if (corner_a[x] or corner_b[x]) and self.times is not None \
-                    and self.corner_refined(pa, a, pb, b, self.times[t - 1], self.times[t]):
-                return t
+            for k in np.nonzero(look[:, x])[0]:
+                (pa, pb), (sa, sb) = bodies[k], sizes[k]
+                if straddle[k, x] and overlap_on_cut_line(wa[k, x, :sa], wb[k, x, :sb], da[k, x, :sa], db[k, x, :sb],
+                                                          na[x], nb[x], sliver):
+                    return t
+                if not pair[x]:
+                    continue
+                if flip[k, x] and any(overlap_seen_along(wa[k, u, :sa], wb[k, u, :sb], nb[u]) for u in (x - 1, x)):
+                    return t
+                if corner[k, x] and self.times is not None \
+                        and self.corner_refined(pa, a, pb, b, self.times[t - 1], self.times[t]):
+                    return t
         return None
 
     #: sub-samples a step between two samples is cut into to find where a corner crossed
@@ -393,90 +405,70 @@ class _Designed:
         na, nb = ma[:, :, 2], mb[:, :, 2]
         da = np.einsum("tnc,tc->tn", wa - wb[:, :1], nb)
         db = np.einsum("tnc,tc->tn", wb - wa[:, :1], na)
-        m = self.margin
-        return bool(_chords_inside(wa[:-1], wa[1:], da[:-1], da[1:], wb[1:], nb[1:], m).any()
-                    or _chords_inside(wb[:-1], wb[1:], db[:-1], db[1:], wa[1:], na[1:], m).any())
+        # both ways at once, each outline padded to one width
+        width = max(len(pa), len(pb))
+        wa, wb = padded(wa.transpose(1, 0, 2), width).transpose(1, 0, 2), padded(wb.transpose(1, 0, 2), width).transpose(1, 0, 2)
+        da, db = padded(da.T, width).T, padded(db.T, width).T
+        return bool(chords_inside(np.concatenate((wa[:-1], wb[:-1])), np.concatenate((wa[1:], wb[1:])),
+                                  np.concatenate((da[:-1], db[:-1])), np.concatenate((da[1:], db[1:])),
+                                  np.concatenate((wb[1:], wa[1:])), np.concatenate((nb[1:], na[1:])), self.margin).any())
 
 
-def _corners_through(world, d, tt, jj, pj, p_idx, q_idx, normal, margin) -> np.ndarray:
-    """For rows ``jj`` (with previous rows ``pj``) of the near pairs: did a
-    corner of panel ``p_idx`` cross the plane of panel ``q_idx`` inside it
-    between the two samples? (``d`` holds each row's corner distances of P to
-    Q's plane.)"""
-    if not len(jj):
-        return np.zeros(0, bool)
-    d0, d1 = d[pj], d[jj]
-    went = ((d0 > margin) & (d1 < -margin)) | ((d0 < -margin) & (d1 > margin))
-    rows = np.nonzero(went.any(axis=1))[0]
-    out = np.zeros(len(jj), bool)
-    if len(rows):
-        t1 = tt[jj[rows]]
-        out[rows] = _chords_inside(world[t1 - 1, p_idx[rows]], world[t1, p_idx[rows]], d0[rows], d1[rows],
-                                   world[t1, q_idx[rows]], normal[t1, q_idx[rows]], margin)
+def _distances(w: np.ndarray, origin: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """Signed distances of points ``w`` (B, T, W, 3) to the planes through
+    ``origin`` (B, T, 1, 3) of normals ``n`` (B, T, 3), summed as
+    ``einsum("tnc,tc->tn")`` sums them for one body (contiguous operands)."""
+    p = (w - origin) * n[:, :, None, :]
+    return (p[..., 0] + p[..., 2]) + p[..., 1]
+
+
+def _went(d: np.ndarray, m: float) -> np.ndarray:
+    """Per body and sample (``d``: B, T, W): did a corner cross the plane (by more
+    than ``m`` either side) since the sample before?"""
+    out = np.zeros(d.shape[:2], bool)
+    out[:, 1:] = (((d[:, :-1] > m) & (d[:, 1:] < -m)) | ((d[:, :-1] < -m) & (d[:, 1:] > m))).any(axis=2)
     return out
 
 
-def _chords_inside(p0, p1, d0, d1, q, n, margin) -> np.ndarray:
-    """Per row: did a corner of P, from ``p0`` to ``p1`` (R, W, 3), with
-    distances ``d0``, ``d1`` to Q's plane, cross it inside polygon Q (R, Wq, 3,
-    normal ``n``)? The crossing point is interpolated along the corner's chord.
-
-    Only the corners that crossed the plane are tested (each on its own, so
-    which others crossed changes nothing)."""
-    went = ((d0 > margin) & (d1 < -margin)) | ((d0 < -margin) & (d1 > margin))
-    out = np.zeros(len(went), bool)
-    rr, pp = np.nonzero(went)  # the corners that went through the plane
-    if not len(rr):
+def _corners_through(placed, da, db, tt, jj, pj, a, b, normal, margin) -> np.ndarray:
+    """For rows ``jj`` (with previous rows ``pj``) of the near pairs: did a
+    corner of panel ``a`` cross the plane of panel ``b`` inside it between the
+    two samples, or one of ``b`` the plane of ``a``? (``da`` holds each row's
+    corner distances of A to B's plane, ``db`` of B to A's.) Both ways are
+    tested in one call."""
+    out = np.zeros(len(jj), bool)
+    if not len(jj):
         return out
-    first = np.ones(len(rr), bool)  # rr comes sorted: its rows, and each corner's
-    first[1:] = rr[1:] != rr[:-1]
-    rows, inv = rr[first], np.cumsum(first) - 1
-    c0, c1 = d0[rr, pp], d1[rr, pp]
-    w = (c0 / (c0 - c1))[:, None]
-    a, b = p0[rr, pp], p1[rr, pp]
-    cross = a + (b - a) * w
-    qs, ns = q[rows], n[rows]
-    e1 = qs[:, 1] - qs[:, 0]
-    e1 = e1 - (e1 * ns).sum(axis=1)[:, None] * ns
-    norm = np.linalg.norm(e1, axis=1)
-    e1 = e1 / np.where(norm > 0, norm, 1.0)[:, None]
-    e2 = np.empty_like(e1)  # n x e1, as np.cross computes it
-    e2[:, 0] = ns[:, 1] * e1[:, 2] - ns[:, 2] * e1[:, 1]
-    e2[:, 1] = ns[:, 2] * e1[:, 0] - ns[:, 0] * e1[:, 2]
-    e2[:, 2] = ns[:, 0] * e1[:, 1] - ns[:, 1] * e1[:, 0]
-    rel_q = qs - qs[:, :1]
-    qx, qy = (rel_q * e1[:, None]).sum(axis=2), (rel_q * e2[:, None]).sum(axis=2)  # (rows, Wq)
-    qx1 = np.concatenate([qx[:, 1:], qx[:, :1]], axis=1)  # each edge's end
-    qy1 = np.concatenate([qy[:, 1:], qy[:, :1]], axis=1)
-    rel_p = cross - qs[inv, 0]
-    px, py = (rel_p * e1[inv]).sum(axis=1), (rel_p * e2[inv]).sum(axis=1)  # per corner
-    y = py[:, None]
-    qx, qy, qx1, qy1 = qx[inv], qy[inv], qx1[inv], qy1[inv]
-    cond = (qy > y) != (qy1 > y)  # (corners, Wq)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xc = qx + (y - qy) * (qx1 - qx) / (qy1 - qy)
-    inside = (cond & (px[:, None] < xc)).sum(axis=1) % 2 == 1
-    out[rr[inside]] = True
+    d = np.stack((da, db))  # (2, M, W): each way
+    d0, d1 = d[:, pj], d[:, jj]
+    way, r = np.nonzero(((np.minimum(d0, d1) < -margin) & (np.maximum(d0, d1) > margin)).any(axis=2))
+    if len(r):
+        p, q = np.where(way == 0, a[r], b[r]), np.where(way == 0, b[r], a[r])  # the corners' panel, the plane's
+        t1 = tt[jj[r]]
+        out[r[chords_inside(placed.world(t1 - 1, p), placed.world(t1, p), d0[way, r], d1[way, r],
+                            placed.world(t1, q), normal[t1, q], margin)]] = True
     return out
 
 
 def inset_all(outlines: list[np.ndarray], d: float) -> list[np.ndarray]:
     """:func:`inset` of every polygon of ``outlines``, all at once (the same to the bit)."""
-    sizes = [len(o) for o in outlines]
-    pts = np.vstack(outlines)
-    start = np.repeat(np.cumsum([0] + sizes[:-1]), sizes)
-    k = np.arange(len(pts)) - start
-    size = np.repeat(sizes, sizes)
-    e = pts[start + (k + 1) % size] - pts
-    e /= np.sqrt((e * e).sum(axis=1))[:, None]
+    sizes = np.array([len(o) for o in outlines])
+    pts = np.concatenate(outlines)
+    ends = np.cumsum(sizes)
+    starts = ends - sizes
+    nxt = np.arange(1, len(pts) + 1)  # each point's next and previous on its own polygon
+    nxt[ends - 1] = starts
+    prv = np.arange(-1, len(pts) - 1)
+    prv[starts] = ends - 1
+    e = pts[nxt] - pts
+    e /= np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1])[:, None]  # (sums of two terms: as .sum(axis=1))
     n_in = np.empty_like(e)  # left normals: inward for CCW
     n_in[:, 0], n_in[:, 1] = -e[:, 1], e[:, 0]
-    n_prev = n_in[start + (k - 1) % size]
-    denom = 1.0 + (n_in * n_prev).sum(axis=1)
+    n_prev = n_in[prv]
+    denom = 1.0 + (n_in[:, 0] * n_prev[:, 0] + n_in[:, 1] * n_prev[:, 1])
     denom = np.maximum(denom, 0.2)  # limit the miter at sharp corners
     out = pts + d * (n_in + n_prev) / denom[:, None]
-    ends = np.cumsum(sizes).tolist()
-    return [out[e - s:e] for s, e in zip(sizes, ends)]  # as np.split cuts it
+    return [out[s:e] for s, e in zip(starts.tolist(), ends.tolist())]  # as np.split cuts it
 
 
 def inset(pts: np.ndarray, d: float) -> np.ndarray:
@@ -492,72 +484,3 @@ def inset(pts: np.ndarray, d: float) -> np.ndarray:
     denom = 1.0 + (n_in * n_prev).sum(axis=1)
     denom = np.maximum(denom, 0.2)  # limit the miter at sharp corners
     return pts + d * (n_in + n_prev) / denom[:, None]
-
-
-def _intervals(pts: np.ndarray, dist: np.ndarray, u: np.ndarray) -> list[tuple[float, float]]:
-    """Where the closed polygon ``pts`` crosses a plane (signed distances
-    ``dist``), as intervals of the parameter ``x . u`` along the cut line."""
-    nxt = np.roll(np.arange(len(pts)), -1)
-    d0, d1 = dist, dist[nxt]
-    cross = (d0 > 0) != (d1 > 0)
-    if not cross.any():
-        return []
-    i = np.nonzero(cross)[0]
-    w = d0[i] / (d0[i] - d1[i])
-    p = pts[i] + (pts[nxt[i]] - pts[i]) * w[:, None]
-    s = np.sort(p @ u)
-    return [(s[j], s[j + 1]) for j in range(0, len(s) - 1, 2)]
-
-
-def _overlap_seen_along(pa: np.ndarray, pb: np.ndarray, n: np.ndarray) -> bool:
-    """Do polygons A and B overlap when projected along ``n`` (B's normal)?"""
-    e1 = pb[1] - pb[0]
-    e1 = e1 - (e1 @ n) * n
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(n, e1)
-    a2 = np.column_stack([(pa - pb[0]) @ e1, (pa - pb[0]) @ e2])
-    b2 = np.column_stack([(pb - pb[0]) @ e1, (pb - pb[0]) @ e2])
-    return polygons_overlap(a2, b2)
-
-
-def polygons_overlap(p: np.ndarray, q: np.ndarray) -> bool:
-    """True when two simple 2D polygons share interior points."""
-    if (p.max(axis=0) < q.min(axis=0)).any() or (q.max(axis=0) < p.min(axis=0)).any():
-        return False
-    if _inside(p, q).any() or _inside(q, p).any():
-        return True
-    a0, a1 = p, np.roll(p, -1, axis=0)
-    b0, b1 = q, np.roll(q, -1, axis=0)
-    da = a1 - a0
-    db = b1 - b0
-    cross = da[:, None, 0] * db[None, :, 1] - da[:, None, 1] * db[None, :, 0]
-    w = b0[None] - a0[:, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = (w[..., 0] * db[None, :, 1] - w[..., 1] * db[None, :, 0]) / cross
-        t = (w[..., 0] * da[:, None, 1] - w[..., 1] * da[:, None, 0]) / cross
-    return bool(((s > 0) & (s < 1) & (t > 0) & (t < 1)).any())
-
-
-def _inside(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    """Even-odd point-in-polygon test for many points."""
-    x, y = pts[:, 0:1], pts[:, 1:2]
-    x0, y0 = poly[:, 0][None], poly[:, 1][None]
-    x1, y1 = np.roll(poly[:, 0], -1)[None], np.roll(poly[:, 1], -1)[None]
-    cond = (y0 > y) != (y1 > y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
-    return (cond & (x < xc)).sum(axis=1) % 2 == 1
-
-
-def _overlap_on_cut_line(pa, pb, da, db, na, nb, sliver: float) -> bool:
-    """Do the parts of A and B that cross each other's planes overlap?"""
-    u = np.cross(na, nb)
-    norm = np.linalg.norm(u)
-    if norm < 1e-9:
-        return False  # parallel planes never cross transversally
-    u /= norm
-    for a0, a1 in _intervals(pa, da, u):
-        for b0, b1 in _intervals(pb, db, u):
-            if min(a1, b1) - max(a0, b0) > sliver:
-                return True
-    return False

@@ -48,7 +48,7 @@ class FoldSequence:
     def _tables(self) -> tuple[np.ndarray, np.ndarray]:
         """Per step (rows) and panel (columns): angle at step start and end
         (a board's pattern shares its zero-thickness layout's: the same steps)."""
-        same = self._same_steps_as_zero()
+        same = self._twin
         if same is not None:
             return same._tables
         n = len(self.pattern.panels)
@@ -98,35 +98,55 @@ class FoldSequence:
             raise CartonistError(f"fold times must be a number or a non-empty 1-D sequence, got shape {ts.shape}")
         if np.any(~np.isfinite(ts)) or ts.min() < 0 or ts.max() > self.n_steps:
             raise CartonistError(f"t must lie in [0, {self.n_steps}]")
-        starts, ends = self._tables
-        n = len(self.pattern.panels)
         if self.n_steps == 0:
+            n = len(self.pattern.panels)
             return np.zeros((len(ts), n)) if np.ndim(t) else np.zeros(n)
-        k = np.minimum(np.floor(ts).astype(int), self.n_steps - 1)
-        frac = (ts - k)[:, None]
-        out = starts[k] + (ends[k] - starts[k]) * frac
+        out = self._angles(ts)
         return out if np.ndim(t) else out[0]
 
+    def _angles(self, ts: np.ndarray) -> np.ndarray:
+        """:meth:`angles_at` of times ``ts`` (1-D, in range, at least one step), unchecked."""
+        starts, ends = self._tables
+        k = np.minimum(np.floor(ts).astype(int), self.n_steps - 1)
+        frac = (ts - k)[:, None]
+        return starts[k] + (ends[k] - starts[k]) * frac
+
     # -- motions ---------------------------------------------------------
+    @cached_property
+    def _panel_tree(self) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]], np.ndarray, np.ndarray,
+                                   np.ndarray]:
+        """The creased panels (indices); generation by generation from the
+        root's children, the panels and their parents; and per panel its
+        generation (the root's 0), its parent (the root: itself) and its place
+        among the creased panels (the root: 0). A board's pattern folding in
+        its zero-thickness layout's steps shares that layout's (the same tree)."""
+        twin = self._twin
+        if twin is not None:
+            return twin._panel_tree
+        panels = self.pattern.panels
+        n = len(panels)
+        hinged = np.array([i for i, p in enumerate(panels) if p.parent is not None], int)
+        gen, parent, axis = np.zeros(n, int), np.arange(n), np.zeros(n, int)
+        levels: dict[int, list[int]] = {}
+        for i, p in enumerate(panels):  # parents first
+            if p.parent is not None:
+                gen[i], parent[i] = gen[p.parent] + 1, p.parent
+                levels.setdefault(int(gen[i]), []).append(i)
+        order = [(np.array(levels[g]), parent[levels[g]]) for g in sorted(levels)]
+        axis[hinged] = np.arange(len(hinged))
+        return hinged, order, gen, parent, axis
+
     @cached_property
     def _tree(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
         """The creased panels (indices), their hinge axes (directions and points:
         each crease at the board's mid-plane, a flat fold's at a surface) and, generation by generation
         from the root's children, the panels and their parents."""
+        hinged, order = self._panel_tree[:2]
         panels = self.pattern.panels
-        hinged = [i for i, p in enumerate(panels) if p.parent is not None]
         v = self.pattern.vertices
         ends = np.array([panels[i].crease for i in hinged], int).reshape(-1, 2)
-        dirs, points = hinge_axes(v[ends[:, 0]], v[ends[:, 1]],
-                                   np.array(self.pattern.hinge_depths, float)[np.array(hinged, int)])
-        gen: dict[int, int] = {}
-        levels: dict[int, list[int]] = {}
-        for i, p in enumerate(panels):  # parents first
-            gen[i] = 0 if p.parent is None else gen[p.parent] + 1
-            if p.parent is not None:
-                levels.setdefault(gen[i], []).append(i)
-        order = [(np.array(levels[g]), np.array([panels[i].parent for i in levels[g]])) for g in sorted(levels)]
-        return np.array(hinged, int), dirs, points, order
+        dirs, points = hinge_axes(v[ends[:, 0]], v[ends[:, 1]], np.array(self.pattern.hinge_depths, float)[hinged])
+        return hinged, dirs, points, order
 
     def motions_at(self, ts, frame: str = "box") -> np.ndarray:
         """Motions (K, P, 4, 4) of every panel at each time in ``ts``.
@@ -138,10 +158,15 @@ class FoldSequence:
 
         Each panel's motion is its parent's times the rotation about its own
         crease; all creases turn at once, one generation of the panel tree
-        after another.
+        after another. A panel that keeps its pose for a while (it does not
+        move in a step, nor between steps) has its motion computed once there,
+        the same to the bit.
         """
         ts = np.atleast_1d(np.asarray(ts, float))
-        ang = self.angles_at(ts) if np.ndim(ts) else self.angles_at(ts)[None]
+        return self._motions(ts, self.angles_at(ts), frame)
+
+    def _motions(self, ts: np.ndarray, ang: np.ndarray, frame: str = "box") -> np.ndarray:
+        """:meth:`motions_at` of times ``ts`` at crease angles ``ang`` (theirs)."""
         k = len(ts)
         panels = self.pattern.panels
         out = np.empty((k, len(panels), 4, 4))
@@ -151,11 +176,78 @@ class FoldSequence:
             raise CartonistError("frame must be 'box' or 'flat'")
         out[:, root] = base
         hinged, dirs, points, order = self._tree
-        if len(hinged):
+        if not len(hinged):
+            return out
+        reuse = self._reuse(ts)
+        if reuse is None:  # every motion computed
             rot = np.empty_like(out)
             rot[:, hinged] = axes_rotations(dirs, points, ang[:, hinged])
             for kids, parents in order:
                 out[:, kids] = out[:, parents] @ rot[:, kids]
+            return out
+        need, source = reuse
+        # the motions computed, root first, then generation by generation (each
+        # panel's parent computed before it), and where each motion is among them
+        gen, parent, axis = self._panel_tree[2:]
+        tt, ii = np.nonzero(need)
+        by = np.argsort(gen[ii], kind="stable")
+        tt, ii = tt[by], ii[by]
+        at = np.zeros((k, len(panels)), int)
+        at[tt, ii] = np.arange(len(tt))
+        at = np.where(need, at, at[source, np.arange(len(panels))])
+        ends = np.searchsorted(gen[ii], np.arange(1, len(order) + 2))  # each generation's end
+        done = np.empty((len(tt), 4, 4))
+        done[:ends[0]] = base  # the root's
+        up = at[tt, parent[ii]]
+        rot = axes_rotations(dirs, points, ang[tt[ends[0]:], ii[ends[0]:]][None], axes=axis[ii[ends[0]:]])[0]
+        for lo, hi in zip(ends[:-1].tolist(), ends[1:].tolist()):
+            done[lo:hi] = done[up[lo:hi]] @ rot[lo - ends[0]:hi - ends[0]]
+        return done[at]
+
+    def _reuse(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Which motions at times ``ts`` :meth:`motions_at` computes, and where it
+        copies the others from: ``need`` (K, P) and ``source`` (K, P, the index of
+        a time whose motion of that panel is the same), or None to compute all.
+
+        A panel that does not move in a step (nor its parents, see
+        :attr:`moving_table`) keeps its angles all step long, and from one step
+        to a later one when it does not move in either or between: its motion
+        is the same to the bit, computed at the first time of the first such
+        step among ``ts``, and copied."""
+        n = self.n_steps
+        if n == 0 or len(ts) < 2:
+            return None
+        step = np.minimum(np.floor(ts).astype(int), n - 1)
+        if (step[1:] >= step[:-1]).all():  # sorted (as samples go): no sort needed
+            new = np.ones(len(ts), bool)
+            new[1:] = step[1:] != step[:-1]
+            first = np.nonzero(new)[0]
+            of = np.cumsum(new) - 1  # each time's place among the steps met
+        else:
+            _, first, of = np.unique(step, return_index=True, return_inverse=True)
+        if len(first) == len(ts):
+            return None
+        met = step[first]
+        moves = self._moves  # (steps + 1, P): how many steps each panel moved in, before each
+        # a panel moved in a met step or since the one before: computed there anew
+        anew = moves[met + 1] - moves[np.concatenate((met[:1], met[:-1]))] > 0
+        anew[0] = True
+        last = np.maximum.accumulate(np.where(anew, np.arange(len(met))[:, None], 0), axis=0)
+        need = self.moving_table[step]
+        need[first] |= anew
+        return need, first[last][of]
+
+    @cached_property
+    def _moves(self) -> np.ndarray:
+        """Per step boundary (rows, 0 .. n_steps) and panel: the steps before it
+        in which the panel moves (a running count of :attr:`moving_table`;
+        shared as that is)."""
+        twin = self._twin
+        if twin is not None:
+            return twin._moves
+        table = self.moving_table
+        out = np.zeros((len(table) + 1, table.shape[1]), int)
+        np.cumsum(table, axis=0, out=out[1:])
         return out
 
     def samples(self, per_step: int = 6) -> tuple[np.ndarray, np.ndarray]:
@@ -164,7 +256,8 @@ class FoldSequence:
         cache = self._sample_cache
         if per_step not in cache:
             ts = self._sample_times(per_step)
-            cache[per_step] = (ts, self.motions_at(ts) if len(ts) else np.zeros((0, len(self.pattern.panels), 4, 4)))
+            cache[per_step] = (ts, self._motions(ts, self._angles(ts)) if len(ts)
+                               else np.zeros((0, len(self.pattern.panels), 4, 4)))
         return cache[per_step]
 
     def _sample_times(self, per_step: int) -> np.ndarray:
@@ -200,7 +293,7 @@ class FoldSequence:
         """Per step (rows) and panel (columns): does the panel's pose change in
         that step (see :meth:`moving`)? Read-only (a board's pattern shares its
         zero-thickness layout's: the same steps and panel tree)."""
-        same = self._same_steps_as_zero()
+        same = self._twin
         if same is not None:
             return same.moving_table
         panels = self.pattern.panels
@@ -214,7 +307,8 @@ class FoldSequence:
         out.setflags(write=False)
         return out
 
-    def _same_steps_as_zero(self) -> "FoldSequence | None":
+    @cached_property
+    def _twin(self) -> "FoldSequence | None":
         """The zero-thickness layout's sequence when this one folds a board's
         pattern in its very steps, with the same panel tree; else None."""
         zero = self.pattern.zero
@@ -296,7 +390,7 @@ def _check_complete(seq: FoldSequence) -> None:
     """Every crease reaches its closed angle (an internal invariant; checked once
     for a board's pattern folding in its zero-thickness layout's steps, to the
     same closed angles)."""
-    same = seq._same_steps_as_zero()
+    same = seq._twin
     if same is not None and all(p.fold_angle == q.fold_angle for p, q in zip(same.pattern.panels, seq.pattern.panels)):
         return
     end = seq.angles_at(seq.n_steps) if seq.n_steps else np.zeros(len(seq.pattern.panels))

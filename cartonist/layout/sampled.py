@@ -22,16 +22,21 @@ import numpy as np
 __all__ = ["SampledOutlines", "placed_outline"]
 
 
-def _place(m: np.ndarray, x, y, z) -> list[np.ndarray]:
-    """The three coordinates of points ``(x, y, z, 1)`` under motions ``m`` (..., 3, 4, 1)."""
-    return [(m[..., c, 0, :] * x + m[..., c, 2, :] * z) + (m[..., c, 1, :] * y + m[..., c, 3, :]) for c in range(3)]
+def _place(m: np.ndarray, x: np.ndarray, y: np.ndarray, z) -> np.ndarray:
+    """Points ``(x, y, z, 1)`` (``x``, ``y``: (..., n); ``z`` one height or as ``x``)
+    under motions ``m`` (..., 3, 4): their coordinates (..., 3, n)."""
+    m = m[..., None]
+    x, y = x[..., None, :], y[..., None, :]
+    if np.ndim(z):
+        z = z[..., None, :]
+    return (m[..., 0, :] * x + m[..., 2, :] * z) + (m[..., 1, :] * y + m[..., 3, :])
 
 
 def placed_outline(mot: np.ndarray, poly: np.ndarray, z: float) -> np.ndarray:
     """Flat outline ``poly`` (n, 2), at local height ``z``, placed by motions
     ``mot`` (T, 3, 4): (T, n, 3), as ``einsum("tij,nj->tni")`` of its
     homogeneous points places it (to the bit)."""
-    return np.stack(_place(mot[:, :, :, None], poly[:, 0], poly[:, 1], z), axis=-1)
+    return np.ascontiguousarray(_place(mot, poly[:, 0], poly[:, 1], z).transpose(0, 2, 1))
 
 
 class SampledOutlines:
@@ -39,8 +44,8 @@ class SampledOutlines:
     panel's at one height) under the motions ``mot`` (T, P, 4, 4) of a folding
     sequence sampled ``per`` times a step (T = steps x per), placed on demand.
 
-    :attr:`world` (T, P, W, 3) holds the placed points of the samples and
-    panels asked for by :meth:`ensure` (NaN elsewhere).
+    :meth:`world` gives the placed points of the samples and panels asked
+    for by :meth:`ensure` (kept one row each, in :attr:`points`).
     """
 
     def __init__(self, mot: np.ndarray, local: np.ndarray, per: int, slack: float) -> None:
@@ -48,65 +53,89 @@ class SampledOutlines:
         self.local = local
         self.per = per
         t, p, w = mot.shape[0], local.shape[0], local.shape[1]
-        self.world = np.full((t, p, w, 3), np.nan)
-        self.done = np.zeros((t, p), bool)
-        self.lo = np.zeros((t, p, 3))  # the placed outlines' extremes, where done
+        self.points = np.zeros((0, w, 3))  # the placed outlines, in the order placed
+        self.slot = np.full((t, p), -1)  # where each sample's panel is among them (-1: not placed)
+        self.lo = np.zeros((t, p, 3))  # the placed outlines' extremes, where placed
         self.hi = np.zeros((t, p, 3))
         # each step's bounds of the placed flat bounding rectangles: a rectangle of
         # centre c and half sizes h goes to centre m c and half sizes |m_x| h_x + |m_y| h_y
         # (``slack``, far above any rounding, makes them bounds for certain)
-        xy = local[:, :, :2]
-        x0, y0 = xy[:, :, 0].min(axis=1)[None, :, None], xy[:, :, 1].min(axis=1)[None, :, None]
-        x1, y1 = xy[:, :, 0].max(axis=1)[None, :, None], xy[:, :, 1].max(axis=1)[None, :, None]
-        m = mot[:, :, :3, :]
-        centre = m[..., 0] * ((x0 + x1) / 2) + m[..., 1] * ((y0 + y1) / 2) + m[..., 2] * local[None, :, :1, 2] + m[..., 3]
-        half = np.abs(m[..., 0]) * ((x1 - x0) / 2) + np.abs(m[..., 1]) * ((y1 - y0) / 2) + slack
+        lx, ly = local[:, :, 0], local[:, :, 1]
+        x0, y0, x1, y1 = lx.min(axis=1), ly.min(axis=1), lx.max(axis=1), ly.max(axis=1)
         steps = t // per
-        self.step_lo = (centre - half).reshape(steps, per, p, 3).min(axis=1)  # (steps, P, 3)
-        self.step_hi = (centre + half).reshape(steps, per, p, 3).max(axis=1)
+        # (4, 3, per, steps, P): long rows, and the step's samples an outer axis (quick extremes)
+        m = np.ascontiguousarray(mot[:, :, :3, :].reshape(steps, per, p, 3, 4).transpose(4, 3, 1, 0, 2))
+        centre = m[0] * ((x0 + x1) / 2) + m[1] * ((y0 + y1) / 2) + m[2] * local[:, 0, 2] + m[3]
+        half = np.abs(m[0]) * ((x1 - x0) / 2) + np.abs(m[1]) * ((y1 - y0) / 2) + slack
+        self.step_lo = (centre - half).min(axis=1).transpose(1, 2, 0)  # (steps, P, 3)
+        self.step_hi = (centre + half).max(axis=1).transpose(1, 2, 0)
 
     def ensure(self, ts: np.ndarray, ps: np.ndarray) -> None:
         """Place the outlines of panels ``ps`` at samples ``ts`` (pairwise), if not yet."""
-        todo = ~self.done[ts, ps]
-        if not todo.any():
+        panels = self.slot.shape[1]
+        want = np.zeros(self.slot.size, bool)  # the samples and panels asked for, not yet placed
+        want[ts * panels + ps] = True
+        want &= self.slot.ravel() < 0
+        key = np.flatnonzero(want)
+        if not len(key):
             return
-        key = np.unique(ts[todo] * self.done.shape[1] + ps[todo])
-        t, p = np.divmod(key, self.done.shape[1])
+        t, p = np.divmod(key, panels)
         pts = self.local[p]
-        coords = _place(self.mot[t, p, :3, :, None], pts[:, :, 0], pts[:, :, 1], pts[:, :, 2])
-        self.world[t, p] = np.stack(coords, axis=-1)
-        self.lo[t, p] = np.stack([c.min(axis=1) for c in coords], axis=-1)
-        self.hi[t, p] = np.stack([c.max(axis=1) for c in coords], axis=-1)
-        self.done[t, p] = True
+        placed = _place(self.mot[t, p, :3, :], pts[:, :, 0], pts[:, :, 1], pts[:, :, 2])  # (M, 3, W)
+        self.slot[t, p] = np.arange(len(self.points), len(self.points) + len(key))
+        self.points = np.concatenate((self.points, placed.transpose(0, 2, 1)))
+        self.lo[t, p] = placed.min(axis=2)
+        self.hi[t, p] = placed.max(axis=2)
+
+    def world(self, ts, ps) -> np.ndarray:
+        """The placed outlines (..., W, 3) of panels ``ps`` at samples ``ts``
+        (indices or arrays of them, pairwise; placed by :meth:`ensure`)."""
+        return self.points[self.slot[ts, ps]]
 
     def steps_near(self, active: np.ndarray, a: np.ndarray, b: np.ndarray, margin: float) -> np.ndarray:
         """Per step and pair (``active``: steps x pairs, the pairs active in each
         step): may the two outlines' boxes meet in that step? (Where not, they lie
         apart for certain, all step long.)"""
-        sl, sh = self.step_lo, self.step_hi
-        return (np.minimum(sh[:, a], sh[:, b]) - np.maximum(sl[:, a], sl[:, b]) > -margin).all(axis=2) & active
+        sl, sh = self.step_lo.transpose(2, 0, 1), self.step_hi.transpose(2, 0, 1)  # (3, steps, P)
+        ok = np.minimum(sh[:, :, a], sh[:, :, b]) - np.maximum(sl[:, :, a], sl[:, :, b]) > -margin
+        return ok[0] & ok[1] & ok[2] & active
 
     def boxes_meet(self, active: np.ndarray, a: np.ndarray, b: np.ndarray, margin: float,
-                   span: int = 0, near: np.ndarray | None = None) -> np.ndarray:
-        """Per sample ``t`` and pair ``q`` of panels ``a[q]``, ``b[q]`` active in
-        its step (``active``: steps x pairs): do the bounding boxes of the two
-        outlines, each over samples ``t .. t + span`` of one step, overlap by
-        more than ``-margin`` along every axis? (T - span, Q); False where the
-        pair is not active. ``near`` is :meth:`steps_near` of the same, when
-        already known."""
-        out = np.zeros((self.done.shape[0] - span, len(a)), bool)
+                   spans: tuple[int, ...] = (0,), near: np.ndarray | None = None) \
+            -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+        """Where the bounding boxes of the outlines of panels ``a[q]`` and ``b[q]``
+        meet, pair ``q`` being active in the step (``active``: steps x pairs).
+
+        Returns the steps and pairs (``ks``, ``qs``, S each) where they may meet at
+        all (:meth:`steps_near`: elsewhere they lie apart for certain, all step
+        long) and, per span ``s`` of ``spans``, (S, per - s): do the boxes of the
+        two outlines, each over samples ``j .. j + s`` of step ``ks[i]``, overlap
+        by more than ``-margin`` along every axis? ``near`` is
+        :meth:`steps_near` of the same, when already known."""
+        per = self.per
         if near is None:
             near = self.steps_near(active, a, b, margin)
-        ks, qs = np.nonzero(near)  # the rest lie apart for certain, all step long
+        ks, qs = np.nonzero(near)
         if not len(ks):
-            return out
-        j = np.arange(self.per - span)
-        t0 = (ks[:, None] * self.per + j[None]).ravel()
-        q = np.repeat(qs, len(j))
-        t1, pa, pb = t0 + span, a[q], b[q]
-        self.ensure(np.concatenate((t0, t1, t0, t1)), np.concatenate((pa, pa, pb, pb)))  # all at once
-        lo, hi = self.lo, self.hi
-        lo_a, hi_a = np.minimum(lo[t0, pa], lo[t1, pa]), np.maximum(hi[t0, pa], hi[t1, pa])
-        lo_b, hi_b = np.minimum(lo[t0, pb], lo[t1, pb]), np.maximum(hi[t0, pb], hi[t1, pb])
-        out[t0, q] = (np.minimum(hi_a, hi_b) - np.maximum(lo_a, lo_b) > -margin).all(axis=1)
-        return out
+            return ks, qs, tuple(np.zeros((0, per - s), bool) for s in spans)
+        t = (ks[:, None] * per + np.arange(per)[None]).ravel()  # every sample of those steps
+        q = np.repeat(qs, per)
+        pa, pb = a[q], b[q]
+        self.ensure(np.concatenate((t, t)), np.concatenate((pa, pb)))  # all at once
+        shape = (len(ks), per, 3)
+        lo_a, hi_a = self.lo[t, pa].reshape(shape), self.hi[t, pa].reshape(shape)
+        lo_b, hi_b = self.lo[t, pb].reshape(shape), self.hi[t, pb].reshape(shape)
+        outs = []
+        for s in spans:
+            w = per - s  # the windows of s + 1 samples in a step
+            la, ha, lb, hb = lo_a[:, :w], hi_a[:, :w], lo_b[:, :w], hi_b[:, :w]
+            for d in range(1, s + 1):
+                la, ha = np.minimum(la, lo_a[:, d:w + d]), np.maximum(ha, hi_a[:, d:w + d])
+                lb, hb = np.minimum(lb, lo_b[:, d:w + d]), np.maximum(hb, hi_b[:, d:w + d])
+            outs.append(_all3(np.minimum(ha, hb) - np.maximum(la, lb) > -margin))
+        return ks, qs, tuple(outs)
+
+
+def _all3(ok: np.ndarray) -> np.ndarray:
+    """``ok.all(axis=-1)`` of a last axis of three."""
+    return ok[..., 0] & ok[..., 1] & ok[..., 2]

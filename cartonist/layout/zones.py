@@ -28,51 +28,93 @@ __all__ = ["PanelZone", "clip", "pattern_zones", "panel_keys"]
 
 def clip(poly: np.ndarray, a: np.ndarray, b: float) -> np.ndarray:
     """The part of polygon ``poly`` (n, 2) where ``a . q + b >= 0`` (Sutherland-Hodgman;
-    an empty (0, 2) array when nothing is left)."""
+    an empty (0, 2) array when nothing is left).
+
+    Worked in plain floats, term for term as numpy's elementwise arithmetic and
+    its sums (:func:`_sum`) give them; only ``poly @ a`` is numpy's."""
     if len(poly) == 0:
         return poly
-    scale = max(1.0, float(np.abs(poly).max()))
-    f = poly @ a + b
-    f = np.where(np.abs(f) <= 1e-9 * scale, 0.0, f)  # a vertex on the line is on it
-    pts, fs = np.asarray(poly, float).tolist(), f.tolist()  # plain floats: numpy's arithmetic, term for term
+    poly = np.asarray(poly, float)
+    pts = poly.tolist()
+    xs, ys = poly[:, 0].tolist(), poly[:, 1].tolist()
+    scale = max(1.0, max(map(abs, xs)), max(map(abs, ys)))
+    tol = 1e-9 * scale
+    fs = [0.0 if abs(v) <= tol else v for v in (poly @ a + b).tolist()]  # a vertex on the line is on it
     out = []
     n = len(pts)
     for k in range(n):
-        p, q = pts[k], pts[(k + 1) % n]
-        fp, fq = fs[k], fs[(k + 1) % n]
+        p, q = pts[k], pts[k + 1 - n]
+        fp, fq = fs[k], fs[k + 1 - n]
         if fp >= 0:
             out.append(p)
         if fp * fq < 0:
             w = fp / (fp - fq)
             out.append([p[0] + (q[0] - p[0]) * w, p[1] + (q[1] - p[1]) * w])
-    res = np.array(out) if out else np.zeros((0, 2))
-    if len(res):  # no repeated points
-        keep = np.linalg.norm(res - np.concatenate((res[-1:], res[:-1])), axis=1) > 1e-9 * scale
-        res = res[keep]
-    res = _drop_collinear(res, 1e-9 * scale)  # an edge on the line may double back: no spikes
+    res = []  # no repeated points (each compared with the one before it: its length is np.linalg.norm's)
+    (ox, oy) = out[-1] if out else (0.0, 0.0)
+    for p in out:
+        dx, dy = p[0] - ox, p[1] - oy
+        if math.sqrt(dx * dx + dy * dy) > tol:
+            res.append(p)
+        ox, oy = p
+    res = _drop_collinear(res, tol)  # an edge on the line may double back: no spikes
     if len(res) < 3:
         return np.zeros((0, 2))
-    nxt = np.concatenate((res[1:], res[:1]))
-    area = 0.5 * float(np.sum(res[:, 0] * nxt[:, 1] - nxt[:, 0] * res[:, 1]))
-    return res if abs(area) > 1e-12 * max(1.0, float(np.ptp(poly, axis=0).max()) ** 2) else np.zeros((0, 2))
+    area = 0.5 * _sum([p[0] * q[1] - q[0] * p[1] for p, q in zip(res, res[1:] + res[:1])])
+    ptp = max(max(xs) - min(xs), max(ys) - min(ys))
+    return np.array(res) if abs(area) > 1e-12 * max(1.0, ptp ** 2) else np.zeros((0, 2))
 
 
-def _drop_collinear(pts: np.ndarray, tol: float) -> np.ndarray:
+def _sum(v: list[float]) -> float:
+    """``float(np.sum(v))`` to the bit: numpy's pairwise summation (eight
+    running sums over blocks of up to 128 terms, halves above that)."""
+    n = len(v)
+    if n < 8:
+        res = -0.0
+        for x in v:
+            res += x
+        return res
+    if n > 128:
+        half = n // 2
+        half -= half % 8
+        return _sum(v[:half]) + _sum(v[half:])
+    r = v[:8]
+    i = 8
+    while i < n - n % 8:
+        for j in range(8):
+            r[j] += v[i + j]
+        i += 8
+    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    for x in v[i:]:
+        res += x
+    return res
+
+
+def _drop_collinear(pts: list[list[float]], tol: float) -> list[list[float]]:
     """The polygon without vertices on the line through their neighbours (which
-    also removes an edge that doubles back along itself)."""
-    left = pts.tolist()
-    changed = True
-    while changed and len(left) >= 3:
-        changed = False
-        for k in range(len(left)):
-            (ax, ay), (bx, by), (cx, cy) = left[k - 1], left[k], left[(k + 1) % len(left)]
-            ux, uy, wx, wy = bx - ax, by - ay, cx - bx, cy - by
-            span = max(float(np.hypot(ux, uy)), float(np.hypot(wx, wy)), tol)
-            if abs(ux * wy - uy * wx) <= tol * span:
-                del left[k]
-                changed = True
-                break
-    return np.array(left) if left else np.zeros((0, 2))
+    also removes an edge that doubles back along itself), the first such
+    vertex after another.
+
+    A vertex is on that line when the cross product of its two edges is at
+    most ``tol`` times the longer edge (``np.hypot``, whose last bit
+    ``math.hypot``'s may not match); twice the sums of the edges' coordinates
+    bound that length from above, so a vertex off the line by more is let be
+    without it. After a vertex goes, the look resumes at its neighbour before
+    (the vertices before that keep their neighbours, so none of them goes)."""
+    left = list(pts)
+    k = 0
+    while len(left) >= 3 and k < len(left):
+        n = len(left)
+        (ax, ay), (bx, by), (cx, cy) = left[k - 1], left[k], left[k + 1 - n]
+        ux, uy, wx, wy = bx - ax, by - ay, cx - bx, cy - by
+        cross = abs(ux * wy - uy * wx)
+        if cross <= 2 * tol * max(abs(ux) + abs(uy), abs(wx) + abs(wy), tol) \
+                and cross <= tol * max(float(np.hypot(ux, uy)), float(np.hypot(wx, wy)), tol):
+            del left[k]
+            k = max(k - 1, 0) if k < n - 1 else 0  # the last one gone: the first has a new neighbour
+        else:
+            k += 1
+    return left
 
 
 @dataclass(frozen=True)

@@ -65,18 +65,21 @@ def hinge_axes(a, b, depth=0.0) -> tuple[np.ndarray, np.ndarray]:
     b = np.asarray(b, float).reshape(-1, 2)
     d = np.zeros((len(a), 3))
     d[:, :2] = b - a
-    directions = d / np.linalg.norm(d, axis=1)[:, None]
+    directions = d / np.sqrt((d * d).sum(axis=1))[:, None]  # np.linalg.norm(d, axis=1)
     points = np.zeros((len(a), 3))
     points[:, :2] = a
     dep = np.asarray(depth, float)
-    points[:, 2] = np.where(dep != 0.0, -dep, 0.0)  # no -0.0
+    points[:, 2] = 0.0 - dep  # -depth, but no -0.0
     return directions, points
 
 
-def axes_rotations(directions: np.ndarray, points: np.ndarray, angles_deg: np.ndarray) -> np.ndarray:
+def axes_rotations(directions: np.ndarray, points: np.ndarray, angles_deg: np.ndarray,
+                   axes: np.ndarray | None = None) -> np.ndarray:
     """4x4 rotations (K, A, 4, 4) about ``A`` axes at once: axis ``j`` through
     ``points[j]`` along unit ``directions[j]`` (both (A, 3), as a
-    :class:`HingeAxis` holds them), by ``angles_deg[:, j]`` (K, A).
+    :class:`HingeAxis` holds them), by ``angles_deg[:, j]`` (K, A). With
+    ``axes`` (M,), column ``m`` of ``angles_deg`` (K, M) turns about axis
+    ``axes[m]`` instead (any axis any number of times): (K, M, 4, 4).
 
     Column ``j`` is ``HingeAxis.rotations(angles_deg[:, j])`` to the bit: the
     same Rodrigues terms, elementwise, and the same small products per axis.
@@ -87,12 +90,15 @@ def axes_rotations(directions: np.ndarray, points: np.ndarray, angles_deg: np.nd
     kx[:, 0, 1], kx[:, 0, 2] = -k[:, 2], k[:, 1]
     kx[:, 1, 0], kx[:, 1, 2] = k[:, 2], -k[:, 0]
     kx[:, 2, 0], kx[:, 2, 1] = -k[:, 1], k[:, 0]
+    kx2 = kx @ kx
+    if axes is not None:
+        kx, kx2, pt = kx[axes], kx2[axes], pt[axes]
     t = np.radians(np.asarray(angles_deg, float))
     s = np.sin(t)[..., None, None]
     c = np.cos(t)[..., None, None]
     r = s * kx  # (K, A, 3, 3): I + s K + (1 - c) K^2 in place (s K + I is the same sum as I + s K)
     r += np.eye(3)
-    r += (1 - c) * (kx @ kx)
+    r += (1 - c) * kx2
     m = np.zeros(r.shape[:-2] + (4, 4))
     m[..., :3, :3] = r
     m[..., :3, 3] = pt - (r @ pt[:, :, None])[..., 0]
