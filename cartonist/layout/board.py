@@ -65,14 +65,16 @@ Pure numpy. ``t = 0`` returns the zero-thickness pattern itself.
 
 from __future__ import annotations
 
+import gc
 import math
-from dataclasses import replace
+from itertools import chain
 
 import numpy as np
 
 from cartonist.errors import CartonistError
+from cartonist.layout.cavity import CLIP_MIN_ANGLE, clip_to_cavity, face_planes
 from cartonist.layout.closures import close_closures, relieve_closures
-from cartonist.layout.offset import clip_polygon, dot3, move_edges, point_distance
+from cartonist.layout.offset import clip_polygon, dot3, move_edges, moved_polygons, point_distance
 from cartonist.layout.weld import on_unit_line, split_tees, unit_line, weld
 from cartonist.model.board import crease_depth, is_flat_fold
 from cartonist.model.frozen import frozen
@@ -80,10 +82,8 @@ from cartonist.model.transforms import apply, axes_rotations, hinge_axes
 
 #: the shortest knife segment a die can have (mm)
 MIN_KNIFE = 1.0
-#: a panel is not clipped against a neighbouring face's plane closer than this to its own (degrees)
-CLIP_MIN_ANGLE = 30.0
 
-__all__ = ["CaliperError", "MIN_KNIFE", "board_levels", "compensate", "strip_width", "move_edges"]
+__all__ = ["CLIP_MIN_ANGLE", "CaliperError", "MIN_KNIFE", "board_levels", "compensate", "strip_width", "move_edges"]
 
 
 class CaliperError(CartonistError):
@@ -115,29 +115,47 @@ def compensate(pattern, caliper: float, depths):
     depths (:attr:`~cartonist.layout.folding.FoldSequence.stack_depths`);
     ``caliper`` 0 returns it.
 
+    The cyclic garbage collector is paused while it runs (it makes many small
+    containers, none of them in a cycle): a collection in the middle of it would
+    only walk them, and carry them into the older generations.
+
     Raises:
         CaliperError: for a crease that vanishes in so thick a board, or a panel
             left wholly outside the cavity.
     """
-    from cartonist.layout.pattern import Pattern
-
     t = float(caliper)
     if t == 0.0:
         return pattern
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        return _compensate(pattern, t, depths)
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _compensate(pattern, t: float, depths):
+    """:func:`compensate` in board ``t`` > 0."""
+    from cartonist.layout.pattern import Pattern
+
     lay = _Layout(pattern, t, depths)
     V, loops, bulges = weld(lay.flat_pts, lay.flat_bulges, pattern.tol)
-    from cartonist.layout.corners import chamfer_slivers
+    from cartonist.layout.corners import chamfer_slivers, join_short_slits
 
     loops, bulges, V = chamfer_slivers(loops, bulges, V, MIN_KNIFE, pattern.tol)
     # a chamfer's new corner can land on a neighbour's edge beyond a crease's end
     # (a 123-lock flap beside its wall): split that edge there, so the two share
     # the piece as a slit instead of the outline running out and back along it
     loops, bulges = split_tees(V, loops, bulges, pattern.tol)
-    lay.join_short_slits(V, loops, bulges)
-    used = sorted({v for lp in loops for v in lp})  # corners chamfered away leave unused vertices
-    renum = {v: k for k, v in enumerate(used)}
+    join_short_slits(loops, bulges, V, [(c, p.parent, lay.crease_unit_line(c)) for c, p in enumerate(pattern.panels)
+                                        if p.parent is not None], MIN_KNIFE, pattern.tol)
+    used = sorted(set(chain.from_iterable(loops)))  # corners chamfered away leave unused vertices
+    renum = [0] * len(V)
+    for k, v in enumerate(used):
+        renum[v] = k
     V = V[used]
-    loops = [[renum[v] for v in lp] for lp in loops]
+    loops = [list(map(renum.__getitem__, lp)) for lp in loops]
     panels, strips = lay.creases(V, loops, bulges)
     motions = lay.motions(V, panels)
     xy = np.round(V, 9) + 0.0
@@ -157,15 +175,22 @@ class _Layout:
         self.pattern, self.t = pattern, t
         self.tol = pattern.tol
         self.level = np.array(board_levels(pattern, depths), float) * t
-        self.pts0 = [pattern.panel_points(i) for i in range(len(pattern.panels))]
-        self.closed = [apply(pattern.motions[i], self.pts0[i]) for i in range(len(pattern.panels))]
-        solid = pattern.solid
-        self.planes = {f: solid.plane(f) for f in solid.names}  # (normal, d): n . x = d on face f
-        self.normals = {f: tuple(n.tolist()) for f, (n, _d) in self.planes.items()}  # as floats
+        self.lv: list[float] = self.level.tolist()  # the same, as floats
+        self.sizes = [len(p.vertices) for p in pattern.panels]
+        self.all0 = pattern.vertices[[v for p in pattern.panels for v in p.vertices]]  # every panel's, in turn
+        at = np.cumsum([0] + self.sizes).tolist()
+        self.pts0 = [self.all0[a:b] for a, b in zip(at, at[1:])]  # each panel's polygon (as panel_points)
+        all_xy = self.all0.tolist()
+        self.xy0: list[list[list[float]]] = [all_xy[a:b] for a, b in zip(at, at[1:])]  # the same, as floats
+        self.closed_of: dict[int, list[list[float]]] = {}  # per panel (as asked for), its closed corners
+        self.face_planes = face_planes(pattern.solid, self.tol)
+        self.planes = self.face_planes.planes  # (normal, d): n . x = d on face f
+        self.normals = self.face_planes.normals  # as floats
         self.innermost: dict[str, float] = {}  # per face, the level of its innermost board
         for i, p in enumerate(pattern.panels):
-            self.innermost[p.face] = min(self.innermost.get(p.face, self.level[i]), self.level[i])
+            self.innermost[p.face] = min(self.innermost.get(p.face, self.lv[i]), self.lv[i])
         self.valleys = [c for c, p in enumerate(pattern.panels) if p.parent is not None and p.fold_angle < 0]
+        self.strip = [strip_width(t, p.fold_angle) for p in pattern.panels]  # per panel, its crease's strip
         self._edges()
         self._runs()
         self._extensions()
@@ -181,10 +206,17 @@ class _Layout:
             lp = p.vertices
             for k, (a, b) in enumerate(zip(lp, lp[1:] + lp[:1])):
                 shared.setdefault((a, b) if a < b else (b, a), []).append((i, k))
+        panels = pat.panels
+        closures = []  # Pattern.closure_panels, from the same table
         for owners in shared.values():
             if len(owners) == 2:
                 (i, k), (j, q) = owners
                 self.other[(i, k)], self.other[(j, q)] = j, i
+            if len(owners) > 1:  # the first and the last panel having the edge
+                i, j = owners[0][0], owners[-1][0]
+                if panels[i].parent != j and panels[j].parent != i:
+                    closures.append((i, j))
+        self.closure_panels = tuple(closures)  # (panel, other_panel) of each closure crease
         self.crease_of: dict[tuple[int, int], int] = {}  # (panel, edge) -> the child panel of that crease
         for c, p in enumerate(pat.panels):
             if p.crease is not None:
@@ -193,17 +225,18 @@ class _Layout:
                     self.crease_of[(i, k)] = c
         # per edge: its kind ("crease", "slit", "cut" or "inner") and the face g of its box edge f | g
         self.info: list[list[tuple[str, str | None]]] = []
-        corners = np.vstack(self.closed)  # every panel's closed corners, panel after panel
-        near_of = {f: (np.abs(corners @ n - d) <= 10 * self.tol).tolist() for f, (n, d) in self.planes.items()}
+        on_plane = self._on_planes()
+        neighbours = self.face_planes.neighbours
         start = 0
         for i, p in enumerate(pat.panels):
             m = len(p.vertices)
             on_g: list[str | None] = [None] * m
-            for g in pat.solid.neighbours(p.face):
-                near = near_of[g][start:start + m]  # which corners lie on g's plane
-                for kk in range(m):
-                    if near[kk] and near[(kk + 1) % m] and on_g[kk] is None:
-                        on_g[kk] = g
+            for g in neighbours[p.face]:
+                both = on_plane[g][start:start + m]  # which edges have both ends on g's plane
+                if any(both):
+                    for kk in range(m):
+                        if both[kk] and on_g[kk] is None:
+                            on_g[kk] = g
             start += m
             row: list[tuple[str, str | None]] = []
             crease_of, other = self.crease_of, self.other
@@ -218,62 +251,108 @@ class _Layout:
                 row.append((kind, g))
             self.info.append(row)
 
+    def closed(self, i: int) -> list[list[float]]:
+        """Panel ``i``'s closed corners (its motion applied to its zero-thickness polygon)."""
+        got = self.closed_of.get(i)
+        if got is None:
+            got = self.closed_of[i] = apply(self.pattern.motions[i], self.pts0[i]).tolist()
+        return got
+
+    def _on_planes(self) -> dict[str, list[bool]]:
+        """Per face, which edges (by their first corner, panel after panel) have both
+        closed corners on its plane (within ``10 tol``): all planes in one product,
+        kept where no corner lies near the limit (where two roundings could differ),
+        else each plane as ``np.abs(corners @ n - d)`` has it."""
+        # every panel's closed corners, panel after panel, elementwise (as apply's product
+        # to within a few ulps, which the limits below keep from mattering)
+        rot = np.array(self.pattern.motions, float)[np.repeat(np.arange(len(self.sizes)), self.sizes)]
+        corners = rot[:, :3, 0] * self.all0[:, :1] + rot[:, :3, 1] * self.all0[:, 1:] + rot[:, :3, 3]
+        nxt = np.arange(1, len(corners) + 1)
+        at = 0
+        for m in self.sizes:
+            nxt[at + m - 1] = at
+            at += m
+        faces = self.face_planes.faces
+        limit = 10 * self.tol
+        far = np.abs(corners @ self.face_planes.normal_matrix - self.face_planes.offsets)
+        if ((far > limit / 4) & (far < 4 * limit)).any():  # as each panel's closed corners have it, plane by plane
+            corners = np.vstack([self.closed(i) for i in range(len(self.sizes))])
+            far = np.array([np.abs(corners @ n - d) for n, d in (self.planes[f] for f in faces)]).T
+        near = far <= limit
+        return dict(zip(faces, (near & near[nxt]).T.tolist()))
+
     def _runs(self) -> None:
         """Runs: consecutive edges of one panel on one box edge."""
         self.runs: list[tuple[int, list[int], str]] = []  # (panel, edges, face across)
-        self.run_of: dict[tuple[int, int], int] = {}
         self.run_faces: list[set[str]] = [set() for _ in self.info]  # per panel, the faces across its runs
         for i, row in enumerate(self.info):
             m = len(row)
-
-            def on(k: int, g: str, row=row) -> bool:
-                return row[k][1] == g and row[k][0] != "inner"
-
+            across = [g if kind != "inner" else None for kind, g in row]  # an inner edge lies on no box edge
             seen: set[int] = set()
             for k0 in range(m):
-                g = row[k0][1]
-                if k0 in seen or g is None or row[k0][0] == "inner":
+                g = across[k0]
+                if k0 in seen or g is None:
                     continue
                 start = k0
-                while on((start - 1) % m, g) and (start - 1) % m != k0:
+                while across[(start - 1) % m] == g and (start - 1) % m != k0:
                     start = (start - 1) % m
                 ks: list[int] = []
                 k = start
-                while on(k, g) and k not in ks:
+                while across[k] == g and len(ks) < m:  # round the whole loop at most
                     ks.append(k)
                     k = (k + 1) % m
                 seen.update(ks)
-                self.run_of.update({(i, kk): len(self.runs) for kk in ks})
                 self.runs.append((i, ks, g))
                 self.run_faces[i].add(g)
 
     def _extensions(self) -> None:
         """Rule 2: how far out each run's line lies (``e``) and its crease strip (``w``)."""
-        pat, t, level, runs = self.pattern, self.t, self.level, self.runs
+        pat, t, level, runs = self.pattern, self.t, self.lv, self.runs
         e_of = [0.0] * len(runs)
         w_of = [0.0] * len(runs)
         v_of = [0.0] * len(runs)  # a valley's pull-back: the flat part ends 2 w short of the inside corner
         fixed = [False] * len(runs)
+        info, other, crease_of, panels = self.info, self.other, self.crease_of, pat.panels
         for r, (i, ks, g) in enumerate(runs):
-            creased = [k for k in ks if self.info[i][k][0] in ("crease", "slit")]
-            if creased:
-                e_of[r] = min(level[self.other[(i, k)]] for k in creased)
+            row = info[i]
+            across = None  # the innermost level across the run's creases and slits
+            kids = []  # the run's creases, by child
+            for k in ks:
+                kind = row[k][0]
+                if kind == "crease" or kind == "slit":
+                    e = level[other[(i, k)]]
+                    if across is None or e < across:
+                        across = e
+                    if kind == "crease":
+                        kids.append(crease_of[(i, k)])
+            if across is not None:
+                e_of[r] = across
                 fixed[r] = True
-                angles = [pat.panels[self.crease_of[(i, k)]].fold_angle for k in ks if (i, k) in self.crease_of]
-                if angles and all(is_flat_fold(a) for a in angles):  # rule 5: the bend stays inside the boards on g
-                    e_of[r] = self.innermost.get(g, 0.0) - t
-                w_of[r] = max((strip_width(t, a) for a in angles), default=0.0)
-                if angles and min(angles) < 0:  # rule 4: a valley
-                    v_of[r] = 2.0 * w_of[r]
+                if kids:
+                    angles = [panels[c].fold_angle for c in kids]
+                    if all(is_flat_fold(a) for a in angles):  # rule 5: the bend stays inside the boards on g
+                        e_of[r] = self.innermost.get(g, 0.0) - t
+                    w_of[r] = max([self.strip[c] for c in kids])
+                    if min(angles) < 0:  # rule 4: a valley
+                        v_of[r] = 2.0 * w_of[r]
+        if all(fixed):
+            self.run_e, self.run_w, self.run_v = e_of, w_of, v_of
+            return
         by_line: dict[frozenset, list[int]] = {}
         for r, (i, _ks, g) in enumerate(runs):
-            by_line.setdefault(frozenset((pat.panels[i].face, g)), []).append(r)
-        closed = [c.tolist() for c in self.closed]
-        # each run's closed end points
-        ends = [(closed[i][ks[0]], closed[i][(ks[-1] + 1) % len(closed[i])]) for i, ks, _g in runs]
+            by_line.setdefault(frozenset((panels[i].face, g)), []).append(r)
+        ends: dict[int, tuple[list[float], list[float]]] = {}  # each run's closed end points, as asked for
+
+        def end_points(r: int) -> tuple[list[float], list[float]]:
+            got = ends.get(r)
+            if got is None:
+                i, ks, _g = runs[r]
+                closed = self.closed(i)
+                got = ends[r] = (closed[ks[0]], closed[(ks[-1] + 1) % len(closed)])
+            return got
 
         def overlap(r: int, s: int) -> bool:
-            (a0, a1), (b0, b1) = ends[r], ends[s]
+            (a0, a1), (b0, b1) = end_points(r), end_points(s)
             d = (a1[0] - a0[0], a1[1] - a0[1], a1[2] - a0[2])
             ell = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
             if ell <= self.tol:
@@ -299,85 +378,88 @@ class _Layout:
 
     def _shifts(self) -> None:
         """How far each edge moves in its panel's plane: to its inside line, and in the flat."""
-        pat, level = self.pattern, self.level.tolist()
-        self.inner_shift: list[np.ndarray] = []
-        self.flat_shift: list[np.ndarray] = []
+        pat, level, runs, normals = self.pattern, self.lv, self.runs, self.normals
+        s_in: list[list[float]] = [[0.0] * m for m in self.sizes]  # per panel and edge
+        s_fl: list[list[float]] = [[0.0] * m for m in self.sizes]
         todo: list[tuple[int, int, int]] = []  # (panel, edge, run) of every edge on a run
-        owner, flat_out = [], []  # per such edge: its panel, its flat outward normal
-        run_of = self.run_of
-        for i in range(len(pat.panels)):
-            pts = self.pts0[i].tolist()
+        flat_out = []  # per such edge: its flat outward normal
+        for r, (i, ks, _g) in enumerate(runs):
+            pts = self.xy0[i]
             m = len(pts)
-            for k in range(m):
-                r = run_of.get((i, k))
-                if r is None:
-                    continue
+            for k in ks:
                 (ax, ay), (bx, by) = pts[k], pts[(k + 1) % m]
                 ell = math.sqrt((bx - ax) * (bx - ax) + (by - ay) * (by - ay))
-                ux, uy = (bx - ax) / ell, (by - ay) / ell
                 todo.append((i, k, r))
-                owner.append(i)
-                flat_out.append((uy, -ux))
-        # the edges' outward normals in 3D, one 3x2 product each (its panel's flat -> closed linear part)
-        out3: list = []
+                flat_out.append(((by - ay) / ell, -((bx - ax) / ell)))  # (uy, -ux)
         if todo:
-            mats = np.array([m[:3, :2] for m in pat.motions])[owner]
+            # the edges' outward normals in 3D, one 3x2 product each (its panel's flat -> closed linear part)
+            mats = np.array([m[:3, :2] for m in pat.motions])[[i for i, _k, _r in todo]]
             out3 = np.matmul(mats, np.array(flat_out)[:, :, None])[:, :, 0].tolist()
-        s_in = [[0.0] * len(p.vertices) for p in pat.panels]
-        s_fl = [[0.0] * len(p.vertices) for p in pat.panels]
-        for (i, k, r), o in zip(todo, out3):
-            g = self.info[i][k][1]
-            assert g is not None
-            nf, ng = self.normals[pat.panels[i].face], self.normals[g]
-            s_in[i][k] = (self.run_e[r] - level[i] * dot3(nf, ng)) / dot3(ng, o) - self.run_v[r]
-            s_fl[i][k] = s_in[i][k] + self.run_w[r]
-        self.inner_shift = [np.array(x) for x in s_in]
-        self.flat_shift = [np.array(x) for x in s_fl]
-
-    def _crease_edge0(self, c: int) -> tuple[int, int]:
-        """The zero-thickness crease of child ``c``: its edge index in the parent and in ``c``."""
-        pat = self.pattern
-        par = pat.panels[c].parent
-        kp = next(k for k in range(len(pat.panels[par].vertices)) if self.crease_of.get((par, k)) == c)
-        kc = next(k for k in range(len(pat.panels[c].vertices)) if self.crease_of.get((c, k)) == c)
-        return kp, kc
+            e_of, v_of, w_of = self.run_e, self.run_v, self.run_w
+            for (i, k, r), o in zip(todo, out3):
+                nf, ng = normals[pat.panels[i].face], normals[runs[r][2]]
+                s = (e_of[r] - level[i] * dot3(nf, ng)) / dot3(ng, o) - v_of[r]
+                s_in[i][k] = s
+                s_fl[i][k] = s + w_of[r]
+        self.inner_shift, self.flat_shift = s_in, s_fl
 
     def _flat(self) -> None:
         """Each panel's flat polygon: moved edges, then shifted along the crease tree."""
         self._translate()
         close_closures(self)  # rule 5 (nothing to do without closure creases)
         self.flat_pts, self.flat_bulges = [], []
-        for i, p in enumerate(self.pattern.panels):
-            q, bl = move_edges(self.pts0[i], p.bulges, self.flat_shift[i], self.tol)
-            q, bl = self._clip(i, q, list(bl))
-            q, bl = self._short_of_valleys(i, q + self.trans[i], bl)
+        panels = self.pattern.panels
+        moved = moved_polygons(self.all0, self.sizes, [p.bulges for p in panels], self.flat_shift, self.tol)
+        moved = [self._clip(i, xy, bl) for i, (xy, bl) in enumerate(moved)]
+        sizes = [len(xy) for xy, _bl in moved]
+        # shifted along the crease tree, all at once (as each polygon's q + trans[i])
+        flat = np.array([pt for xy, _bl in moved for pt in xy], float).reshape(-1, 2) + np.repeat(self.trans, sizes, 0)
+        at = 0
+        for i, ((_xy, bl), m) in enumerate(zip(moved, sizes)):
+            q, bl = self._short_of_valleys(i, flat[at:at + m], bl)
+            at += m
             self.flat_pts.append(q)
             self.flat_bulges.append(list(bl))
         relieve_closures(self, MIN_KNIFE)
 
     def _translate(self) -> None:
         """Each panel's flat translation along the crease tree, and its crease's flat line."""
-        pat, t = self.pattern, self.t
+        pat = self.pattern
         n = len(pat.panels)
         trans = [(0.0, 0.0)] * n
+        first: dict[tuple[int, int], int] = {}  # (child, panel) -> the panel's first edge on the child's crease
+        for (i, k), c in self.crease_of.items():
+            if first.get((c, i), k) >= k:
+                first[(c, i)] = k
         self.crease_line: dict[int, tuple[tuple[float, float], tuple[float, float]]] = {}  # a point, the direction
         for c, p in enumerate(pat.panels):
             if p.parent is None:
                 continue
             par = p.parent
-            kp, kc = self._crease_edge0(c)
+            kp, kc = first[(c, par)], first[(c, c)]  # the zero-thickness crease: its edge in the parent and in c
             m = len(self.pts0[par])
-            (ax, ay), (bx, by) = self.pts0[par][kp].tolist(), self.pts0[par][(kp + 1) % m].tolist()
+            (ax, ay), (bx, by) = self.xy0[par][kp], self.xy0[par][(kp + 1) % m]
             ell = math.sqrt((bx - ax) * (bx - ax) + (by - ay) * (by - ay))
             ux, uy = (bx - ax) / ell, (by - ay) / ell
             nx, ny = uy, -ux  # out of the parent, into the child
-            w = strip_width(t, p.fold_angle)
-            s = float(self.inner_shift[par][kp] + self.inner_shift[c][kc] + 2 * w)
+            s = float(self.inner_shift[par][kp] + self.inner_shift[c][kc] + 2 * self.strip[c])
             tx, ty = trans[par]
             trans[c] = (tx + s * nx, ty + s * ny)
             f = float(self.flat_shift[par][kp])
             self.crease_line[c] = (((ax + bx) / 2 + tx + f * nx, (ay + by) / 2 + ty + f * ny), (ux, uy))
         self.trans = np.array(trans, float).reshape(n, 2)
+
+    def _clip(self, i: int, xy: list, bulges: list[float]) -> tuple[list, list[float]]:
+        """Panel ``i``'s moved polygon kept inside the cavity (:func:`clip_to_cavity`).
+
+        Raises:
+            CaliperError: when the clip leaves nothing of the panel.
+        """
+        xy, bulges, lost = clip_to_cavity(self, i, xy, bulges)
+        if lost is not None:
+            raise CaliperError(f"{self.pattern.panels[i].name} lies wholly outside the cavity across its edge with "
+                               f"{lost} in a {self.t:g} mm board")
+        return xy, bulges
 
     def _short_of_valleys(self, i: int, q: np.ndarray, bulges: list[float]):
         """Panel ``i``'s flat polygon kept on its parent's side of the hinge line of every
@@ -407,115 +489,11 @@ class _Layout:
             q, bulges = clip_polygon(q, a, b, self.tol)
         return q, bulges
 
-    def _clip(self, i: int, q: np.ndarray, bulges: list[float]):
-        """Panel ``i``'s moved polygon kept inside the cavity across every box edge it has
-        no run on: a corner that only touched such an edge (a 123-lock flap's, on a
-        diagonal) would otherwise poke into the board standing there.
-
-        The plane across is offset by the boards standing on it (the inside of the
-        innermost), and a plane within :data:`CLIP_MIN_ANGLE` of the panel's own
-        face is not clipped against: there the boards run on round a shallow bend
-        (a rounded corner's strips) and a board or two of level moves the line by
-        several millimetres, which would cut away a whole tooth.
-
-        Raises:
-            CaliperError: when the clip leaves nothing of the panel.
-        """
-        pat = self.pattern
-        face = pat.panels[i].face
-        on = self.run_faces[i]
-        m = np.asarray(pat.motions[i], float)
-        nf = self.normals[face]
-        for g in pat.solid.neighbours(face):
-            if g in on:
-                continue
-            ng, dg = self.planes[g]
-            ng_f = self.normals[g]
-            cos = dot3(ng_f, nf)
-            if abs(cos) > math.cos(math.radians(CLIP_MIN_ANGLE)):
-                continue
-            if not self._bounds(face, g):
-                continue  # g's plane does not bound this face (a stepped side's upper part lies beyond the tread's)
-            across = self.innermost.get(g, 0.0)
-            a = m[:3, :2].T @ ng
-            b = float(dot3(ng_f, m[:3, 3].tolist()) - dg - across + self.level[i] * cos)
-            side = q @ a + b
-            if side.max() <= 10 * self.tol:
-                continue
-            if any(bulges):  # arcs are kept whole; they lie inside faces
-                continue
-            q, bulges = clip_polygon(q, a, b, self.tol)
-            if len(q) < 3:
-                raise CaliperError(f"{pat.panels[i].name} lies wholly outside the cavity across its edge with {g} "
-                                   f"in a {self.t:g} mm board")
-        return q, bulges
-
-    def _bounds(self, face: str, g: str) -> bool:
-        """Does the plane of ``g`` bound ``face`` (every corner of ``face`` on its inner side)?
-        Not so for a non-convex face: an L-shaped side across a step's tread."""
-        return self.pattern.solid.reach_beyond(face, g) <= 10 * self.tol
-
     # -- the pattern's creases, strips and motions ---------------------------------------
-    def join_short_slits(self, V: np.ndarray, loops, bulges) -> None:
-        """Pieces shorter than a knife can cut (:data:`MIN_KNIFE`) that a panel and
-        its parent share on their crease's line, where a glue tab's cut-back
-        leaves its corner a few hundredths of a millimetre along the line, join
-        the piece beside them (the crease, or a relief slit): their common
-        vertex, which no other panel uses, leaves both loops (in place)."""
-        pat, tol = self.pattern, self.tol
-        P = V.tolist()
-        users: dict[int, int] = {}
-        for lp in loops:
-            for v in set(lp):
-                users[v] = users.get(v, 0) + 1
-        edge_sets: dict[int, set[tuple[int, int]]] = {}  # per parent: its loop's edges, until a joint leaves it
-        for c, p in enumerate(pat.panels):
-            if p.parent is None:
-                continue
-            line = self._crease_unit_line(c)
-            while True:
-                lp, lc = loops[p.parent], loops[c]
-                pe = edge_sets.get(p.parent)
-                if pe is None:
-                    pe = edge_sets[p.parent] = {(a, b) if a < b else (b, a) for a, b in zip(lp, lp[1:] + lp[:1])}
-                shared = [(a, b) for a, b, bl in zip(lc, lc[1:] + lc[:1], bulges[c])
-                          if ((a, b) if a < b else (b, a)) in pe and bl == 0.0
-                          and on_unit_line(P[a], P[b], line, tol)]
-                if len(shared) < 2:
-                    break
-                ell = {e: point_distance(P[e[0]], P[e[1]]) for e in shared}
-                keys = {(a, b) if a < b else (b, a) for a, b in shared}
-                joint = next((v for e in shared if ell[e] < MIN_KNIFE - tol and not self._knife_goes_on(
-                              P, loops, (c, p.parent), e, line, keys)
-                              for f in shared if f != e for v in e if v in f and users.get(v) == 2), None)
-                if joint is None:
-                    break
-                for j in (c, p.parent):
-                    k = loops[j].index(joint)
-                    del loops[j][k]
-                    del bulges[j][k]
-                    edge_sets.pop(j, None)
-                users[joint] = 0
-
-    def _crease_unit_line(self, c: int) -> tuple[float, float, float, float]:
+    def crease_unit_line(self, c: int) -> tuple[float, float, float, float]:
         """The line of child ``c``'s crease in the flat (see :func:`unit_line`)."""
         (mx, my), (ux, uy) = self.crease_line[c]
         return unit_line((mx, my), (mx + ux, my + uy))
-
-    def _knife_goes_on(self, P, loops, pair, e, line, shared_keys) -> bool:
-        """Does a cut edge of either panel of ``pair`` run on along the crease line
-        from an end of piece ``e``? Then the piece is part of a straight knife
-        run (which it lengthens) and stays a slit."""
-        for j in pair:
-            lp = loops[j]
-            m = len(lp)
-            for k in range(m):
-                a, b = lp[k], lp[(k + 1) % m]
-                if ((a, b) if a < b else (b, a)) in shared_keys or not ({a, b} & set(e)):
-                    continue
-                if on_unit_line(P[a], P[b], line, self.tol):
-                    return True
-        return False
 
     def creases(self, V: np.ndarray, loops, bulges):
         """Panels with their new loops and creases (the longest shared edge on each
@@ -535,7 +513,7 @@ class _Layout:
                     pe = edge_index[p.parent] = {}
                     for k, (a, b) in enumerate(zip(lp, lp[1:] + lp[:1])):
                         pe[(a, b) if a < b else (b, a)] = k
-                line = self._crease_unit_line(c)
+                line = self.crease_unit_line(c)
                 best = None
                 for k in range(len(lc)):
                     a, b = lc[k], lc[(k + 1) % len(lc)]
@@ -549,17 +527,19 @@ class _Layout:
                                        "use a thinner board or caliper 0")
                 kp = best[1]
                 crease = (lp[kp], lp[(kp + 1) % len(lp)])
-                w = strip_width(t, p.fold_angle)
+                w = self.strip[c]
                 (cax, cay), (cbx, cby) = P[crease[0]], P[crease[1]]
                 h = math.hypot(cbx - cax, cby - cay)
                 cdx, cdy = (cbx - cax) / h, (cby - cay) / h
                 for j in (c, p.parent):  # every edge of either side on this crease's line folds into the bend
                     lj, bj, sj = loops[j], bulges[j], strips[j]
-                    on = [abs((P[v][0] - cax) * cdy - (P[v][1] - cay) * cdx) <= tol for v in lj]
-                    for kk, (o0, o1) in enumerate(zip(on, on[1:] + on[:1])):
-                        if o0 and o1 and bj[kk] == 0.0:
+                    on = [abs((x - cax) * cdy - (y - cay) * cdx) <= tol for x, y in map(P.__getitem__, lj)]
+                    m = len(on)
+                    for kk in [kk for kk, o in enumerate(on) if o]:
+                        if on[kk + 1 if kk + 1 < m else 0] and bj[kk] == 0.0:
                             sj[kk] = max(sj[kk], w)
-            panels.append(replace(p, vertices=tuple(loops[c]), bulges=tuple(bulges[c]), crease=crease))
+            panels.append(type(p)(**{**vars(p), "vertices": tuple(loops[c]), "bulges": tuple(bulges[c]),
+                                     "crease": crease}))  # as dataclasses.replace, without its per-field checks
         return panels, strips
 
     def motions(self, V: np.ndarray, panels) -> list[np.ndarray]:

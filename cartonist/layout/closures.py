@@ -5,9 +5,10 @@ on each other, so each comes to the flat by its own crease chain.
 :func:`close_closures` makes their shared edge one line again, and
 :func:`relieve_closures` cuts both square across it at the corner where it
 begins. Both work on a board layout in the making (``_Layout`` of
-:mod:`cartonist.layout.board`): its zero-thickness polygons ``pts0``, flat
-translations ``trans``, edge shifts and, for the relief, its flat polygons.
-Pure numpy.
+:mod:`cartonist.layout.board`): its closure creases' panel pairs
+``closure_panels`` (the pattern's :attr:`~cartonist.layout.pattern.Pattern.closure_panels`),
+zero-thickness polygons ``pts0``, flat translations ``trans``, edge shifts and,
+for the relief, its flat polygons. Pure numpy.
 """
 
 from __future__ import annotations
@@ -34,8 +35,7 @@ def close_closures(lay) -> None:
     they share out by half the gap left between them: the edge is then one line
     in the flat, and in the closed carton, where the two lie stacked with the
     same outward side at that edge, one line seen across the stack."""
-    pat = lay.pattern
-    for i, j in pat.closure_panels:
+    for i, j in lay.closure_panels:
         ki, kj = closure_edges(lay, i, j)
         (ax, ay), (bx, by) = lay.pts0[i][ki].tolist(), lay.pts0[i][(ki + 1) % len(lay.pts0[i])].tolist()
         ell = math.sqrt((bx - ax) * (bx - ax) + (by - ay) * (by - ay))
@@ -54,7 +54,7 @@ def relieve_closures(lay, min_knife: float) -> None:
     their creases begin (a gusset's V, where the walls, the fin and the bottom
     meet): a relief, so the die has no sliver there."""
     pat = lay.pattern
-    for i, j in pat.closure_panels:
+    for i, j in lay.closure_panels:
         if any(lay.flat_bulges[i]) or any(lay.flat_bulges[j]):
             continue
         ki, _ = closure_edges(lay, i, j)

@@ -10,7 +10,8 @@ the panel's other edge there, and the knife runs straight from the sliver's
 far end to it. That only removes board (a corner triangle a fraction of a
 millimetre wide), so nothing new can collide; where the other edge is a
 crease, the crease stops ``c`` short of the corner, as dies commonly stop
-creases short of corners.
+creases short of corners. :func:`join_short_slits` joins a piece too short to
+cut that a panel and its parent share on their crease line to the piece beside it.
 
 Works on panel loops (vertex ids, counter-clockwise) and the vertex array
 before a :class:`~cartonist.layout.pattern.Pattern` is made of them.
@@ -19,82 +20,77 @@ before a :class:`~cartonist.layout.pattern.Pattern` is made of them.
 from __future__ import annotations
 
 import math
+from collections import Counter
+from itertools import chain
 
 import numpy as np
 
-__all__ = ["chamfer_slivers", "short_runs"]
+from cartonist.layout.offset import point_distance
+from cartonist.layout.weld import on_unit_line
+
+__all__ = ["chamfer_slivers", "join_short_slits", "short_runs"]
 
 
 def short_runs(loops, bulges, V: np.ndarray, min_knife: float, tol: float):
     """Straight runs of boundary edges shorter than ``min_knife``: ``(panel, k0, k1, length)``,
     the run being edges ``k0 .. k1`` (inclusive, cyclic) of that panel's loop."""
-    edges = _Index(loops).edges
-    verts = [tuple(v) for v in np.asarray(V, float).tolist()]
-    lengths: dict[tuple[int, int], float] = {}
+    index = _Index(loops)
+    verts = np.asarray(V, float).tolist()
+    lengths = _edge_lengths(index.keys, V)
     return [r for i in range(len(loops))
-            for r in _loop_runs(i, loops[i], bulges[i], verts, edges, lengths, min_knife, tol)]
+            for r in _loop_runs(i, loops[i], bulges[i], index.keys[i], verts, index.edges, lengths, min_knife - tol,
+                                tol)]
 
 
-def _loop_runs(i: int, lp: list[int], bl: list[float], verts: list[tuple[float, float]], edges,
-               lengths: dict[tuple[int, int], float], min_knife: float, tol: float) -> list[tuple[int, int, int, float]]:
-    """:func:`short_runs` of loop ``i`` alone; ``edges`` lists the loops having
-    each edge (an edge had once is a boundary edge, a cut), ``lengths`` keeps
-    the edges' lengths (``np.hypot``'s) by their :func:`_edge_key` (the ones it
-    lacks are added)."""
+def _loop_runs(i: int, lp: list[int], bl: list[float], keys: list[tuple[int, int]], verts: list[tuple[float, float]],
+               edges, lengths: dict[tuple[int, int], float], short: float,
+               tol: float) -> list[tuple[int, int, int, float]]:
+    """:func:`short_runs` of loop ``i`` alone, its runs shorter than ``short``; ``keys``
+    are its edges' :func:`_edge_key`, ``edges`` lists the loops having each edge (an
+    edge had once is a boundary edge, a cut), ``lengths`` has every edge's length
+    (``np.hypot``'s) by its key."""
+    ell = [lengths[key] for key in keys]
+    if not ell or min(ell) >= short:
+        return []  # no short edge at all, so no short run
+    starts = [k for k, e in enumerate(ell) if e < short and bl[k] == 0.0 and len(edges[keys[k]]) == 1]
+    if not starts:
+        return []  # no short straight boundary edge
     m = len(lp)
-    nxt = lp[1:] + lp[:1]
-    short = min_knife - tol
-    bnd = [False] * m  # straight boundary edges, with their lengths
-    ell = [0.0] * m
-    todo: list[tuple[int, tuple[int, int]]] = []  # boundary edges whose lengths are not known yet
-    owners, known = edges.get, lengths.get
-    any_short = False
-    for k, (a, b, bulge) in enumerate(zip(lp, nxt, bl)):
-        if bulge != 0.0:
-            continue
-        key = (a, b) if a < b else (b, a)
-        if len(owners(key, ())) != 1:
-            continue
-        bnd[k] = True
-        e = known(key)
-        if e is None:
-            todo.append((k, key))
-        else:
-            ell[k] = e
-            any_short = any_short or e < short
-    for k, key in todo:  # np.hypot is the same either way along the edge
-        (ax, ay), (bx, by) = verts[lp[k]], verts[nxt[k]]
-        lengths[key] = ell[k] = e = float(np.hypot(bx - ax, by - ay))
-        any_short = any_short or e < short
-    if not any_short:
-        return []
-    d: list[tuple[float, float]] = [(0.0, 0.0)] * m  # the boundary edges' vectors
-    for k in range(m):
-        if bnd[k]:
-            (ax, ay), (bx, by) = verts[lp[k]], verts[nxt[k]]
-            d[k] = (bx - ax, by - ay)
-    cont = [False] * m  # edge k runs on straight into edge k + 1, both boundary
-    for k in range(m):
-        n = (k + 1) % m
-        if bnd[k] and bnd[n]:
-            (dx, dy), (ex, ey) = d[k], d[n]
-            cont[k] = abs(dx * ey - dy * ex) <= tol * (ell[k] + ell[n]) and dx * ex + dy * ey > 0
+
+    def bnd(k: int) -> bool:  # a straight boundary edge
+        return bl[k] == 0.0 and len(edges[keys[k]]) == 1
+
+    cont: dict[int, bool] = {}  # edge k runs on straight into edge k + 1, both boundary (as needed)
+
+    def runs_on(k: int) -> bool:
+        c = cont.get(k)
+        if c is None:
+            n = (k + 1) % m
+            c = False
+            if bnd(k) and bnd(n):
+                (ax, ay), (bx, by), (cx, cy) = verts[lp[k]], verts[lp[n]], verts[lp[(n + 1) % m]]
+                dx, dy, ex, ey = bx - ax, by - ay, cx - bx, cy - by
+                c = abs(dx * ey - dy * ex) <= tol * (ell[k] + ell[n]) and dx * ex + dy * ey > 0
+            cont[k] = c
+        return c
+
     out = []
     seen: set[int] = set()
-    for k in range(m):
-        if not (bnd[k] and ell[k] < short):
-            continue
+    for k in starts:
         e0 = k
-        while cont[(e0 - 1) % m] and (e0 - 1) % m != k:
+        while runs_on((e0 - 1) % m) and (e0 - 1) % m != k:
             e0 = (e0 - 1) % m
         if e0 in seen:
             continue
         seen.add(e0)
         e1 = e0
-        while cont[e1] and (e1 + 1) % m != e0:
+        while runs_on(e1) and (e1 + 1) % m != e0:
             e1 = (e1 + 1) % m
-        pa, pb = verts[lp[e0]], verts[lp[(e1 + 1) % m]]
-        total = float(np.hypot(pb[0] - pa[0], pb[1] - pa[1]))
+        if e1 == e0:
+            total = ell[e0]  # one edge: its own length (np.hypot's, as below)
+        else:
+            pa, pb = verts[lp[e0]], verts[lp[(e1 + 1) % m]]
+            total = float(np.hypot(pb[0] - pa[0], pb[1] - pa[1]))
         if total < short:
             out.append((i, e0, e1, total))
     return out
@@ -109,17 +105,22 @@ def chamfer_slivers(loops: list[list[int]], bulges: list[list[float]], V: np.nda
     vertices and changes no other loop's edges, so the others' runs stay)."""
     loops = [list(lp) for lp in loops]
     bulges = [list(b) for b in bulges]
-    verts = [tuple(v) for v in np.asarray(V, float).tolist()]
+    V = np.asarray(V, float)
+    verts = V.tolist()  # [x, y] each; the new corners are appended as (x, y)
     failed: set[tuple] = set()
     index = _Index(loops)
     per_loop: list[list[tuple[int, int, int, float]]] = [[] for _ in loops]
-    stale = set(range(len(loops)))
-    lengths = _edge_lengths(loops, V)
+    stale: set[int] | range = range(len(loops))
+    lengths = _edge_lengths(index.keys, V)
+    short = min_knife - tol
     for _ in range(max_rounds):
         index.refresh()
+        _add_lengths(lengths, index.take_added(), verts)
         for i in stale:
-            per_loop[i] = _loop_runs(i, loops[i], bulges[i], verts, index.edges, lengths, min_knife, tol)
-        runs = [r for rs in per_loop for r in rs if _key(loops, r) not in failed]
+            per_loop[i] = _loop_runs(i, loops[i], bulges[i], index.keys[i], verts, index.edges, lengths, short, tol)
+        runs = [r for rs in per_loop for r in rs]
+        if failed:
+            runs = [r for r in runs if _key(loops, r) not in failed]
         if not runs:
             break
         touched: set[int] = set()
@@ -127,27 +128,37 @@ def chamfer_slivers(loops: list[list[int]], bulges: list[list[float]], V: np.nda
             i, k0, k1 = r[0], r[1], r[2]
             if i in touched:
                 continue  # its loop changed this round: look again next round
-            sizes = [len(lp) for lp in loops]
-            if _chamfer(loops, bulges, verts, i, k0, k1, min_knife, tol, index):
-                touched.update(j for j in range(len(loops)) if len(loops[j]) != sizes[j])
-                touched.add(i)
-                index.dirty |= touched
-            else:
+            changed = _chamfer(loops, bulges, verts, i, k0, k1, min_knife, tol, index)
+            if changed is None:
                 failed.add(_key(loops, r))
+            else:
+                touched.update(changed)
         stale = touched
-    return loops, bulges, np.array(verts)
+    return loops, bulges, np.concatenate([V, np.array(verts[len(V):], float).reshape(-1, 2)])
 
 
-def _edge_lengths(loops, V: np.ndarray) -> dict[tuple[int, int], float]:
-    """Every edge's length by its :func:`_edge_key`, all at once (``np.hypot``'s,
-    as :func:`_loop_runs` takes them, to the bit)."""
-    ia = [v for lp in loops for v in lp]
-    ib = [v for lp in loops for v in lp[1:] + lp[:1]]
-    if not ia:
+def _edge_lengths(keys: list[list[tuple[int, int]]], V: np.ndarray) -> dict[tuple[int, int], float]:
+    """The length of every edge of ``keys`` (per loop, its edges' :func:`_edge_key`), by
+    its key, all at once (``np.hypot``'s, as :func:`_loop_runs` takes them)."""
+    flat = [key for ks in keys for key in ks]
+    if not flat:
         return {}
     P = np.asarray(V, float)
-    d = P[ib] - P[ia]
-    return dict(zip([(a, b) if a < b else (b, a) for a, b in zip(ia, ib)], np.hypot(d[:, 0], d[:, 1]).tolist()))
+    ends = np.fromiter(chain.from_iterable(flat), dtype=np.intp, count=2 * len(flat)).reshape(-1, 2)
+    d = P[ends[:, 1]] - P[ends[:, 0]]
+    return dict(zip(flat, np.hypot(d[:, 0], d[:, 1]).tolist()))
+
+
+def _add_lengths(lengths: dict[tuple[int, int], float], keys: list[tuple[int, int]],
+                 verts: list[tuple[float, float]]) -> None:
+    """Add to ``lengths`` the edges of ``keys`` (:func:`_edge_key`'s) it lacks, all at
+    once (``np.hypot``'s; the same either way along an edge)."""
+    todo = [key for key in keys if key not in lengths]
+    if not todo:
+        return
+    dx = [verts[b][0] - verts[a][0] for a, b in todo]
+    dy = [verts[b][1] - verts[a][1] for a, b in todo]
+    lengths.update(zip(todo, np.hypot(dx, dy).tolist()))
 
 
 def _key(loops, r) -> tuple:
@@ -163,60 +174,135 @@ def _edge_key(a: int, b: int) -> tuple[int, int]:
 
 class _Index:
     """How many loops use each vertex, and which loops have each edge, for the
-    loops as they were when last refreshed, corrected for the ``dirty`` loops
-    changed since."""
+    loops as they are (a chamfer re-indexes the loops it changes: :meth:`replaced`,
+    :meth:`inserted`, or :meth:`changed` whole); ``dirty`` holds the loops changed
+    since the last :meth:`refresh`."""
 
     def __init__(self, loops) -> None:
         self.loops = loops
-        self.sets: list[set[int]] = [set() for _ in loops]
-        self.keys: list[list[tuple[int, int]]] = [[] for _ in loops]  # each loop's edges as indexed
-        self.users: dict[int, int] = {}
+        self.sets: list[set[int]] = [set(lp) for lp in loops]
+        self.keys: list[list[tuple[int, int]]] = [  # each loop's edges as indexed (as _edge_key)
+            [(a, b) if a < b else (b, a) for a, b in zip(lp, lp[1:] + lp[:1])] for lp in loops]
+        self.key_sets: list[set[tuple[int, int]]] = [set(ks) for ks in self.keys]  # the same, as sets
+        self.users: dict[int, int] = Counter(chain.from_iterable(self.sets))
         self.edges: dict[tuple[int, int], list[int]] = {}  # the loops having each edge (once per time)
-        self.dirty: set[int] = set(range(len(loops)))
-        self.refresh()
+        edges = self.edges
+        for j, ks in enumerate(self.keys):
+            for key in ks:
+                edges.setdefault(key, []).append(j)
+        self.dirty: set[int] = set()
+        self.added: list[tuple[int, int]] = []  # the keys of the edges the loops have gained since take_added
 
     def refresh(self) -> None:
-        """Index the dirty loops as they are now (none is dirty after)."""
-        users, edges = self.users, self.edges
-        for j in sorted(self.dirty):
-            for v in self.sets[j]:
-                users[v] -= 1
-            for key in self.keys[j]:
-                edges[key].remove(j)
-            lp = self.loops[j]
-            self.sets[j] = set(lp)
-            for v in self.sets[j]:
-                users[v] = users.get(v, 0) + 1
-            self.keys[j] = [(a, b) if a < b else (b, a) for a, b in zip(lp, lp[1:] + lp[:1])]  # as _edge_key
-            for key in self.keys[j]:
-                edges.setdefault(key, []).append(j)
+        """Start afresh: no loop is dirty."""
         self.dirty = set()
+
+    def take_added(self) -> list[tuple[int, int]]:
+        """The keys of the edges the loops have gained (some perhaps had before)
+        since this was last asked."""
+        added, self.added = self.added, []
+        return added
+
+    def changed(self, loops) -> None:
+        """Index ``loops`` (their indices) as they are now, and count them dirty:
+        only what changed in each is re-counted."""
+        users, edges = self.users, self.edges
+        for j in loops:
+            lp = self.loops[j]
+            now, was = set(lp), self.sets[j]
+            for v in was - now:
+                users[v] -= 1
+            for v in now - was:
+                users[v] = users.get(v, 0) + 1
+            self.sets[j] = now
+            keys = [(a, b) if a < b else (b, a) for a, b in zip(lp, lp[1:] + lp[:1])]  # as _edge_key
+            key_set, old_keys, old_set = set(keys), self.keys[j], self.key_sets[j]
+            if len(key_set) == len(keys) and len(old_set) == len(old_keys):  # each edge once, before and now
+                for key in old_set - key_set:
+                    edges[key].remove(j)
+                for key in key_set - old_set:
+                    edges.setdefault(key, []).append(j)
+                    self.added.append(key)
+            else:
+                for key in old_keys:
+                    edges[key].remove(j)
+                for key in keys:
+                    edges.setdefault(key, []).append(j)
+                self.added += keys
+            self.keys[j], self.key_sets[j] = keys, key_set
+        self.dirty.update(loops)
+
+    def replaced(self, j: int, gone: list[int], dropped: set[int], f: int) -> None:
+        """Index loop ``j`` now that a chamfer has replaced its edges ``gone`` (their
+        indices before) and vertices ``dropped`` by two edges meeting at vertex ``f``,
+        new to it, and count it dirty."""
+        keys, key_set, lp = self.keys[j], self.key_sets[j], self.loops[j]
+        if len(key_set) != len(keys) or len(self.sets[j]) != len(keys) or len(lp) < 3 or len(set(gone)) != len(gone):
+            self.changed([j])  # an edge or a vertex twice (or a loop all but replaced): index it whole
+            return
+        edges, users, verts = self.edges, self.users, self.sets[j]
+        for k in gone:
+            edges[keys[k]].remove(j)
+            key_set.discard(keys[k])
+        keys = self.keys[j] = [(a, b) if a < b else (b, a) for a, b in zip(lp, lp[1:] + lp[:1])]  # as _edge_key
+        at = lp.index(f)
+        for key in (keys[at - 1], keys[at]):
+            edges.setdefault(key, []).append(j)
+            key_set.add(key)
+            self.added.append(key)
+        for v in dropped:
+            users[v] -= 1
+            verts.discard(v)
+        users[f] = users.get(f, 0) + 1
+        verts.add(f)
+        self.dirty.add(j)
+
+    def inserted(self, j: int, k: int, f: int) -> None:
+        """Index loop ``j`` now that vertex ``f``, new to it, has been inserted in its
+        edge ``k``, and count it dirty."""
+        keys, key_set = self.keys[j], self.key_sets[j]
+        if len(key_set) != len(keys) or f in self.sets[j]:  # an edge twice: index it whole
+            self.changed([j])
+            return
+        lp = self.loops[j]
+        x, y = lp[k], lp[(k + 2) % len(lp)]
+        old, kx, ky = keys[k], ((x, f) if x < f else (f, x)), ((f, y) if f < y else (y, f))
+        keys[k] = kx
+        keys.insert(k + 1, ky)
+        key_set.discard(old)
+        key_set.update((kx, ky))
+        self.edges[old].remove(j)
+        self.edges.setdefault(kx, []).append(j)
+        self.edges.setdefault(ky, []).append(j)
+        self.added += (kx, ky)
+        self.sets[j].add(f)
+        self.users[f] = self.users.get(f, 0) + 1
+        self.dirty.add(j)
 
     def count(self, v: int) -> int:
         """How many loops use vertex ``v`` now."""
-        n = self.users.get(v, 0)
-        for j in self.dirty:
-            n += (v in self.loops[j]) - (v in self.sets[j])
-        return n
+        return self.users.get(v, 0)
 
     def sharing(self, a: int, b: int, i: int) -> list[int]:
-        """The loops other than ``i`` that have the edge ``a-b`` now."""
-        out = [j for j in self.edges.get(_edge_key(a, b), ()) if j != i and j not in self.dirty]
-        out += [j for j in sorted(self.dirty) if j != i and _has_edge(self.loops[j], a, b)]
-        return sorted(out)
+        """The loops other than ``i`` that have the edge ``a-b`` now (a dirty one
+        once, however often it has the edge; a clean one once per time)."""
+        owners = [j for j in self.edges.get(_edge_key(a, b), ()) if j != i]
+        return sorted([j for j in owners if j not in self.dirty] + list({j for j in owners if j in self.dirty}))
 
 
 def _chamfer(loops, bulges, verts, i: int, k0: int, k1: int, min_knife: float, tol: float,
-             index: _Index | None = None) -> bool:
+             index: _Index | None = None) -> list[int] | None:
     """Chamfer the run of edges ``k0 .. k1`` of loop ``i`` (see the module doc), if
-    it can be done; ``verts`` is a list of ``(x, y)`` the new corner is appended to."""
+    it can be done; ``verts`` is a list of ``(x, y)`` the new corner is appended to,
+    and ``index`` (of ``loops``, when given) is kept up to date. The loops it
+    changed (``i`` first), or None when it cannot be done."""
     lp = loops[i]
     m = len(lp)
     index = index if index is not None else _Index(loops)
     users = index.count
     inner = [lp[(k0 + j) % m] for j in range(1, ((k1 - k0) % m) + 1)]  # vertices inside the run
     if any(users(v) > 1 for v in inner):
-        return False
+        return None
     start, end = lp[k0], lp[(k1 + 1) % m]
     # try to cut the corner at the run's end (the panel's next edge), then at its start (its previous edge)
     for corner, far, adj_k, forward in ((end, start, (k1 + 1) % m, True), (start, end, (k0 - 1) % m, False)):
@@ -264,32 +350,22 @@ def _chamfer(loops, bulges, verts, i: int, k0: int, k1: int, min_knife: float, t
             new_lp.append(v)
             new_b.append(bulges[i][k] if not (not forward and v == a2) else 0.0)
         loops[i], bulges[i] = new_lp, new_b
-        for j in adj_shared:  # the panel across the corner's crease gets f on that edge
-            other = loops[j]
-            mm = len(other)
-            for k in range(mm):
-                if {other[k], other[(k + 1) % mm]} == {corner, a2}:
-                    other.insert(k + 1, f)
-                    bulges[j].insert(k + 1, 0.0)
-                    break
-        return True
-    return False
+        first = k0 if forward else adj_k  # the edges replaced: the run's and the adjacent one, in order
+        index.replaced(i, [(first + j) % m for j in range((k1 - k0) % m + 2)], drop, f)
+        key = _edge_key(corner, a2)
+        for j in adj_shared:  # the panel across the corner's crease gets f on that edge (its first one)
+            if key in index.key_sets[j]:
+                k = index.keys[j].index(key)
+                loops[j].insert(k + 1, f)
+                bulges[j].insert(k + 1, 0.0)
+                index.inserted(j, k, f)
+        return [i, *adj_shared]
+    return None
 
 
 def _norm(dx: float, dy: float) -> float:
     """``|(dx, dy)|`` as ``np.linalg.norm`` computes it (to the bit)."""
     return math.sqrt(dx * dx + dy * dy)
-
-
-def _has_edge(lp, a: int, b: int) -> bool:
-    if a not in lp or b not in lp:
-        return False
-    m = len(lp)
-    for k in range(m):
-        x, y = lp[k], lp[(k + 1) % m]
-        if (x == a and y == b) or (x == b and y == a):
-            return True
-    return False
 
 
 def _reach(pa, u, pf, min_knife: float) -> float | None:
@@ -302,3 +378,61 @@ def _reach(pa, u, pf, min_knife: float) -> float | None:
     if disc > 0:
         c = max(c, -b + math.sqrt(disc))
     return c
+
+
+def join_short_slits(loops: list[list[int]], bulges: list[list[float]], V: np.ndarray, creases,
+                     min_knife: float, tol: float) -> None:
+    """Pieces shorter than a knife can cut (``min_knife``) that a panel and its
+    parent share on their crease's line, where a glue tab's cut-back leaves its
+    corner a few hundredths of a millimetre along the line, join the piece beside
+    them (the crease, or a relief slit): their common vertex, which no other panel
+    uses, leaves both loops (in place). ``creases`` lists ``(child, parent, line)``
+    per crease, in the panels' order, ``line`` its flat line as
+    :func:`~cartonist.layout.weld.unit_line` gives it."""
+    P = np.asarray(V, float).tolist()
+    users: dict[int, int] = {}  # how many loops use each vertex (counted when first asked)
+    edge_sets: dict[int, set[tuple[int, int]]] = {}  # per parent: its loop's edges, until a joint leaves it
+    for c, par, line in creases:
+        while True:
+            lp, lc = loops[par], loops[c]
+            pe = edge_sets.get(par)
+            if pe is None:
+                pe = edge_sets[par] = {(a, b) if a < b else (b, a) for a, b in zip(lp, lp[1:] + lp[:1])}
+            shared = [(a, b) for a, b, bl in zip(lc, lc[1:] + lc[:1], bulges[c])
+                      if ((a, b) if a < b else (b, a)) in pe and bl == 0.0
+                      and on_unit_line(P[a], P[b], line, tol)]
+            if len(shared) < 2:
+                break
+            keys = {(a, b) if a < b else (b, a) for a, b in shared}
+            joint = None  # the first end of a short piece that another piece has and no other panel
+            for e in shared:
+                if not point_distance(P[e[0]], P[e[1]]) < min_knife - tol:
+                    continue
+                if not users:
+                    users = Counter(chain.from_iterable(map(set, loops)))
+                v = next((v for f in shared if f != e for v in e if v in f and users.get(v) == 2), None)
+                if v is not None and not _knife_goes_on(P, loops, (c, par), e, line, keys, tol):
+                    joint = v
+                    break
+            if joint is None:
+                break
+            for j in (c, par):
+                k = loops[j].index(joint)
+                del loops[j][k]
+                del bulges[j][k]
+                edge_sets.pop(j, None)
+            users[joint] = 0
+
+
+def _knife_goes_on(P, loops, pair, e, line, shared_keys, tol: float) -> bool:
+    """Does a cut edge of either panel of ``pair`` run on along the crease line
+    from an end of piece ``e``? Then the piece is part of a straight knife
+    run (which it lengthens) and stays a slit."""
+    for j in pair:
+        lp = loops[j]
+        m = len(lp)
+        for k in {q % m for q0, v in enumerate(lp) if v in e for q in (q0 - 1, q0)}:  # the edges at e's ends
+            a, b = lp[k], lp[(k + 1) % m]
+            if ((a, b) if a < b else (b, a)) not in shared_keys and on_unit_line(P[a], P[b], line, tol):
+                return True
+    return False

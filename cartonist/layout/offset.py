@@ -4,9 +4,12 @@
 its own amount (:mod:`cartonist.layout.board` moves a panel's edges to their
 inside lines and out across its crease strips; :mod:`cartonist.layout.thick`
 takes the strips back off), and :func:`clip_polygon` keeps the part of a
-polygon on one side of a line. :func:`move_edges` works in plain floats: a polygon has a handful of
-vertices, where numpy's per-call cost would dominate; the arithmetic is
-numpy's, term for term, so the results are the same to the bit.
+polygon on one side of a line. :func:`moved_edges` is :func:`move_edges` in
+plain floats (a polygon has a handful of vertices, where numpy's per-call cost
+would dominate), :func:`moved_polygons` does it for many polygons at once in
+numpy, elementwise; either way the arithmetic is the same, term for term, so
+the results are the same to the bit. :func:`exceeds` tells in plain floats
+which side of a line a polygon reaches, where that is clear.
 """
 
 from __future__ import annotations
@@ -15,7 +18,8 @@ import math
 
 import numpy as np
 
-__all__ = ["clip_polygon", "dot3", "move_edges", "point_distance"]
+__all__ = ["clip_polygon", "clipped_points", "dot3", "exceeds", "move_edges", "moved_edges", "moved_polygons",
+           "point_distance"]
 
 
 def move_edges(points: np.ndarray, bulges, shifts, tol: float) -> tuple[np.ndarray, tuple[float, ...]]:
@@ -30,53 +34,136 @@ def move_edges(points: np.ndarray, bulges, shifts, tol: float) -> tuple[np.ndarr
     sh = [float(x) for x in shifts]
     if not any(sh):
         return pts.copy(), tuple(bulges)
-    xy = pts.tolist()
+    keep_p, keep_b = moved_edges(pts.tolist(), bulges, sh, tol)
+    return np.array(keep_p), tuple(keep_b)
+
+
+def moved_edges(xy: list, bulges, shifts: list[float], tol: float) -> tuple[list, list]:
+    """:func:`move_edges` in plain floats: the polygon's points as ``[x, y]`` (or
+    ``(x, y)``) pairs, its shifts as floats; the moved polygon's points as
+    ``(x, y)`` and its bulges (the points and bulges as given when no edge moves)."""
+    if not any(shifts):
+        return [tuple(p) for p in xy], list(bulges)
     n = len(xy)
     # per edge: a point on the moved line (x, y), its direction (ux, uy), its shift,
     # its bulge and its original start (x0, y0)
     edges: list[tuple[float, float, float, float, float, float, float, float]] = []
     for k in range(n):
         x0, y0 = xy[k]
-        x1, y1 = xy[(k + 1) % n]
+        x1, y1 = xy[k + 1] if k + 1 < n else xy[0]
         dx, dy = x1 - x0, y1 - y0
         ell = math.sqrt(dx * dx + dy * dy)
         ux, uy = dx / ell, dy / ell
-        s = sh[k]  # outward is the right of a CCW edge: (uy, -ux)
+        s = shifts[k]  # outward is the right of a CCW edge: (uy, -ux)
         edges.append((x0 + s * uy, y0 + s * -ux, ux, uy, s, float(bulges[k]), x0, y0))
+    corners: list[tuple[tuple[float, float], ...]] = []
     for _ in range(n):
-        corners = [_meet(edges[k - 1], edges[k], tol) for k in range(len(edges))]
+        corners = _corners(edges, tol)
         bad = None
-        for k in range(len(edges)):
-            start = corners[k][-1]
-            end = corners[(k + 1) % len(edges)][0]
+        m = len(edges)
+        for k in range(m):
+            sx, sy = corners[k][-1]
+            ex, ey = corners[k + 1 if k + 1 < m else 0][0]
             e = edges[k]
-            if (end[0] - start[0]) * e[2] + (end[1] - start[1]) * e[3] < -tol and e[5] == 0.0:
+            if (ex - sx) * e[2] + (ey - sy) * e[3] < -tol and e[5] == 0.0:
                 bad = k
                 break
-        if bad is None or len(edges) <= 3:
+        if bad is None or m <= 3:
             break
         del edges[bad]
     keep_p: list[tuple[float, float]] = []
     keep_b: list[float] = []
-    for k in range(len(edges)):
-        pair = corners[k]
-        if len(pair) == 2:  # a step between collinear edges
-            _keep(keep_p, keep_b, pair[0], 0.0, tol)
-        _keep(keep_p, keep_b, pair[-1], edges[k][5], tol)
+    for pair, e in zip(corners, edges):
+        # a step between collinear edges has two vertices; a vertex repeating the last
+        # one gives the last one's edge its bulge (the empty edge between is dropped)
+        for q, b in (((pair[0], 0.0), (pair[1], e[5])) if len(pair) == 2 else ((pair[0], e[5]),)):
+            if keep_p:
+                lx, ly = keep_p[-1]
+                dx, dy = lx - q[0], ly - q[1]
+                if math.sqrt(dx * dx + dy * dy) <= tol:
+                    keep_b[-1] = b
+                    continue
+            keep_p.append(q)
+            keep_b.append(b)
     while len(keep_p) > 1 and point_distance(keep_p[0], keep_p[-1]) <= tol:
         keep_p.pop()
         keep_b.pop()
-    return np.array(keep_p), tuple(keep_b)
+    return keep_p, keep_b
 
 
-def _keep(keep_p: list, keep_b: list, q: tuple[float, float], b: float, tol: float) -> None:
-    """Append vertex ``q`` (its edge's bulge ``b``), or, when it repeats the last
-    one, give the last one's edge that bulge (the empty edge between is dropped)."""
-    if keep_p and point_distance(keep_p[-1], q) <= tol:
-        keep_b[-1] = b
-        return
-    keep_p.append(q)
-    keep_b.append(b)
+def moved_polygons(xy: np.ndarray, sizes: list[int], bulges: list, shifts: list,
+                   tol: float) -> list[tuple[list, list]]:
+    """:func:`moved_edges` of each polygon, ``xy`` holding their points one polygon
+    after another (``sizes[j]`` of polygon ``j``, with ``bulges[j]`` and ``shifts[j]``).
+    The plain case is done all at once in numpy, elementwise and so to the bit: every
+    vertex where its two moved edges meet, collinear edges moving alike. A polygon
+    whose moves take more (a step between collinear edges, an edge overrun, vertices
+    that merge, or no edge moving) is left to :func:`moved_edges`."""
+    n = sum(sizes)
+    xy = np.asarray(xy, float).reshape(n, 2)
+    sh = np.array([x for s in shifts for x in s], float)
+    bl = np.array([float(b) for bs in bulges for b in bs], float)
+    nxt = np.arange(1, n + 1)
+    prv = np.arange(-1, n - 1)
+    start = 0
+    for m in sizes:
+        if m:
+            nxt[start + m - 1], prv[start] = start, start + m - 1
+        start += m
+    x0, y0 = xy[:, 0], xy[:, 1]
+    dx, dy = x0[nxt] - x0, y0[nxt] - y0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ell = np.sqrt(dx * dx + dy * dy)
+        ux, uy = dx / ell, dy / ell
+        px, py = x0 + sh * uy, y0 + sh * -ux  # each edge's moved line: a point, the direction (ux, uy)
+        # each vertex: where the edge before it (a) meets its edge
+        apx, apy, aux, auy = px[prv], py[prv], ux[prv], uy[prv]
+        cross = aux * uy - auy * ux
+        s = ((px - apx) * uy - (py - apy) * ux) / cross
+        along = (x0 - px) * ux + (y0 - py) * uy  # collinear: the vertex projected onto the moved line
+        collinear = np.abs(cross) < 1e-9
+        cx = np.where(collinear, px + along * ux, apx + s * aux)
+        cy = np.where(collinear, py + along * uy, apy + s * auy)
+        ncx, ncy = cx[nxt], cy[nxt]
+        overrun = ((ncx - cx) * ux + (ncy - cy) * uy < -tol) & (bl == 0.0)
+        ex, ey = cx - ncx, cy - ncy
+        merge = np.sqrt(ex * ex + ey * ey) <= tol
+    odd = ((collinear & (np.abs(sh[prv] - sh) > tol)) | overrun | merge | ~(ell > 0.0)).tolist()
+    xs, ys, bs = cx.tolist(), cy.tolist(), bl.tolist()
+    pts: list | None = None
+    out = []
+    start = 0
+    for j, m in enumerate(sizes):
+        stop = start + m
+        if m < 3 or any(odd[start:stop]) or not any(shifts[j]):
+            pts = xy.tolist() if pts is None else pts
+            out.append(moved_edges(pts[start:stop], bulges[j], shifts[j], tol))
+        else:
+            out.append((list(zip(xs[start:stop], ys[start:stop])), bs[start:stop]))
+        start = stop
+    return out
+
+
+def _corners(edges, tol: float) -> list[tuple[tuple[float, float], ...]]:
+    """Per moved edge of :func:`moved_edges`, where it starts: where the one before it
+    ends and it starts, one point, or two for a step between collinear edges."""
+    out: list[tuple[tuple[float, float], ...]] = []
+    pax, pay, uax, uay, sa = edges[-1][:5]
+    for eb in edges:
+        pbx, pby, ubx, uby, sb = eb[0], eb[1], eb[2], eb[3], eb[4]
+        cross = uax * uby - uay * ubx
+        if abs(cross) < 1e-9:
+            # collinear: project eb's original start onto both moved lines
+            qx, qy = eb[6], eb[7]
+            sa_ = (qx - pax) * uax + (qy - pay) * uay
+            sb_ = (qx - pbx) * ubx + (qy - pby) * uby
+            qb = (pbx + sb_ * ubx, pby + sb_ * uby)
+            out.append((qb,) if abs(sa - sb) <= tol else ((pax + sa_ * uax, pay + sa_ * uay), qb))
+        else:
+            s = ((pbx - pax) * uby - (pby - pay) * ubx) / cross
+            out.append(((pax + s * uax, pay + s * uay),))
+        pax, pay, uax, uay, sa = pbx, pby, ubx, uby, sb
+    return out
 
 
 def dot3(a, b) -> float:
@@ -90,33 +177,45 @@ def point_distance(p, q) -> float:
     return math.sqrt(dx * dx + dy * dy)
 
 
-def _meet(ea, eb, tol: float) -> list[tuple[float, float]]:
-    """Where moved edge ``ea`` ends and ``eb`` starts: one point, or two for a step."""
-    pax, pay, uax, uay, sa = ea[0], ea[1], ea[2], ea[3], ea[4]
-    pbx, pby, ubx, uby, sb = eb[0], eb[1], eb[2], eb[3], eb[4]
-    cross = uax * uby - uay * ubx
-    if abs(cross) < 1e-9:
-        # collinear: project eb's original start onto both moved lines
-        qx, qy = eb[6], eb[7]
-        sa_ = (qx - pax) * uax + (qy - pay) * uay
-        sb_ = (qx - pbx) * ubx + (qy - pby) * uby
-        qb = (pbx + sb_ * ubx, pby + sb_ * uby)
-        return [qb] if abs(sa - sb) <= tol else [(pax + sa_ * uax, pay + sa_ * uay), qb]
-    s = ((pbx - pax) * uby - (pby - pay) * ubx) / cross
-    return [(pax + s * uax, pay + s * uay)]
-
-
 def clip_polygon(q: np.ndarray, a: np.ndarray, b: float, tol: float) -> tuple[np.ndarray, list[float]]:
-    """The part of straight polygon ``q`` where ``a . x + b <= 0``."""
-    out: list[np.ndarray] = []
-    n = len(q)
-    val = q @ a + b
+    """The part of straight 2D polygon ``q`` where ``a . x + b <= 0``."""
+    res = np.array(clipped_points(q, np.asarray(q, float).tolist(), a, b, tol), float).reshape(-1, 2)
+    return res, [0.0] * len(res)
+
+
+def clipped_points(q: np.ndarray, pts: list, a: np.ndarray, b: float, tol: float) -> list:
+    """:func:`clip_polygon`'s points as pairs of floats, ``pts`` being ``q``'s (the
+    side of the line each point is on is numpy's ``q @ a + b``)."""
+    val = (q @ a + b).tolist()
+    n = len(pts)
+    out: list = []
     for k in range(n):
-        p0, p1 = q[k], q[(k + 1) % n]
         v0, v1 = val[k], val[(k + 1) % n]
         if v0 <= tol:
-            out.append(p0)
+            out.append(pts[k])
         if (v0 < -tol < tol < v1) or (v1 < -tol < tol < v0):
-            out.append(p0 + (p1 - p0) * (v0 / (v0 - v1)))
-    pts = np.array(out, float).reshape(-1, q.shape[1])
-    return pts, [0.0] * len(pts)
+            (x0, y0), (x1, y1) = pts[k], pts[(k + 1) % n]
+            r = v0 / (v0 - v1)  # numpy's p0 + (p1 - p0) * r, coordinate by coordinate
+            out.append((x0 + (x1 - x0) * r, y0 + (y1 - y0) * r))
+    return out
+
+
+def exceeds(xy: list, a: tuple[float, float], b: float, limit: float, size: float | None = None) -> bool | None:
+    """Does ``a . x + b`` exceed ``limit`` at a point of ``xy`` (pairs of floats)?
+
+    The answer numpy's ``(q @ a + b).max() > limit`` gives (its matrix product
+    may round differently), decided where the plain floats here are clear of
+    ``limit`` by far more than the two roundings can differ, ``a`` too when it
+    is a plain-float ``m.T @ n`` (of a rotation ``m`` and a unit ``n``); None
+    where they are not. ``size`` is the largest ``|x| + |y|`` of the points
+    (found when not given)."""
+    a0, a1 = a
+    if size is None:
+        size = max([abs(x) + abs(y) for x, y in xy], default=0.0)
+    hi = max([x * a0 + y * a1 for x, y in xy], default=-math.inf) + b
+    margin = 1e-12 * (size * (1.0 + abs(a0) + abs(a1)) + abs(b))
+    if hi > limit + margin:
+        return True
+    if hi <= limit - margin:
+        return False
+    return None
