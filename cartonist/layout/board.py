@@ -206,17 +206,11 @@ class _Layout:
             lp = p.vertices
             for k, (a, b) in enumerate(zip(lp, lp[1:] + lp[:1])):
                 shared.setdefault((a, b) if a < b else (b, a), []).append((i, k))
-        panels = pat.panels
-        closures = []  # Pattern.closure_panels, from the same table
         for owners in shared.values():
             if len(owners) == 2:
                 (i, k), (j, q) = owners
                 self.other[(i, k)], self.other[(j, q)] = j, i
-            if len(owners) > 1:  # the first and the last panel having the edge
-                i, j = owners[0][0], owners[-1][0]
-                if panels[i].parent != j and panels[j].parent != i:
-                    closures.append((i, j))
-        self.closure_panels = tuple(closures)  # (panel, other_panel) of each closure crease
+        self.closure_panels = pat.closure_panels  # (panel, other_panel) of each closure crease
         self.crease_of: dict[tuple[int, int], int] = {}  # (panel, edge) -> the child panel of that crease
         for c, p in enumerate(pat.panels):
             if p.crease is not None:

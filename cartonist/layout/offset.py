@@ -76,15 +76,12 @@ def moved_edges(xy: list, bulges, shifts: list[float], tol: float) -> tuple[list
     for pair, e in zip(corners, edges):
         # a step between collinear edges has two vertices; a vertex repeating the last
         # one gives the last one's edge its bulge (the empty edge between is dropped)
-        for q, b in (((pair[0], 0.0), (pair[1], e[5])) if len(pair) == 2 else ((pair[0], e[5]),)):
-            if keep_p:
-                lx, ly = keep_p[-1]
-                dx, dy = lx - q[0], ly - q[1]
-                if math.sqrt(dx * dx + dy * dy) <= tol:
-                    keep_b[-1] = b
-                    continue
-            keep_p.append(q)
-            keep_b.append(b)
+        for q, b in zip(pair, (0.0, e[5]) if len(pair) == 2 else (e[5],)):
+            if keep_p and point_distance(keep_p[-1], q) <= tol:
+                keep_b[-1] = b
+            else:
+                keep_p.append(q)
+                keep_b.append(b)
     while len(keep_p) > 1 and point_distance(keep_p[0], keep_p[-1]) <= tol:
         keep_p.pop()
         keep_b.pop()
