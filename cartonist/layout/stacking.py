@@ -6,7 +6,8 @@ there, from inside under it (:func:`layers`). :func:`stack_depths` counts, for
 each panel, only the boards that lie between it and the face and overlap it,
 which is how board thickness is laid out (STEP solids, the 3D views). Pure
 numpy but for the overlap tests of :func:`stack_depths` and
-:func:`piece_depths`, which ask the kernel.
+:func:`piece_depths`, which ask the kernel (:func:`stack_depths` first
+decides in plain floats every pair it can prove, :mod:`.faceclip`).
 
 **Weaves.** A rigid flat board lies wholly over or wholly under another, but
 locks weave: a 123-lock's side flap lies over the female flap and hooks under
@@ -29,6 +30,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from cartonist.layout.faceclip import FaceOverlaps, flat_points
 from cartonist.model.transforms import apply
 
 if TYPE_CHECKING:  # pragma: no cover - types only
@@ -57,9 +59,20 @@ def layers(seq: "FoldSequence") -> tuple[int, ...]:
         for i in movers:
             before = mot[arrive[i] * (per_step + 2) + per_step][i]  # last sample before arrival
             m1 = pat.motions[i]
-            c = pat.panel_outline(i, 4).mean(axis=0)
             outward = pat.solid.normal(pat.panels[i].face)
-            # only the sign counts, and whether it is within tol of 0: first a quick float estimate
+            # only the sign counts, and whether it is within tol of 0: first a quick float estimate,
+            # at the centre of the sampled outline as floats give it (within err of numpy's)
+            rows = (np.asarray(before)[:3].tolist(), np.asarray(m1)[:3].tolist(), outward.tolist())
+            flat = flat_points(pat, i, 4)
+            cx, cy = sum(q[0] for q in flat) / len(flat), sum(q[1] for q in flat) / len(flat)
+            err = 1e-12 * (1.0 + max(abs(q[0]) + abs(q[1]) for q in flat))
+            quick, bound = _quick_side_rows(*rows, cx, cy)
+            # numpy's centre moves the estimate by at most 7 err (rigid motions, unit normal), and the
+            # rounding of either estimate is below 1e-4 bound (bound is 1e-9 of the terms' size)
+            if abs(quick) > pat.tol + bound + 20.0 * err + 0.01 * bound:
+                side[i] = quick
+                continue
+            c = pat.panel_outline(i, 4).mean(axis=0)
             quick, bound = _quick_side(before, m1, c, outward)
             if abs(quick) > pat.tol + bound:
                 side[i] = quick
@@ -89,7 +102,11 @@ def _quick_side(before: np.ndarray, after: np.ndarray, c: np.ndarray, outward: n
     ``after``, in plain floats, and a bound (far above) on how far that lies from
     the exact numpy value (whose sign :func:`layers` uses)."""
     cx, cy = c.tolist()
-    mb, ma, n = np.asarray(before)[:3].tolist(), np.asarray(after)[:3].tolist(), outward.tolist()
+    return _quick_side_rows(np.asarray(before)[:3].tolist(), np.asarray(after)[:3].tolist(), outward.tolist(), cx, cy)
+
+
+def _quick_side_rows(mb: list, ma: list, n: list, cx: float, cy: float) -> tuple[float, float]:
+    """:func:`_quick_side` of the motions' first three rows and the normal as lists."""
     d = sum(((mb[r][0] * cx + mb[r][1] * cy + mb[r][3]) - (ma[r][0] * cx + ma[r][1] * cy + ma[r][3])) * n[r]
             for r in range(3))
     size = abs(cx) + abs(cy) + max(abs(mb[r][3]) + abs(ma[r][3]) for r in range(3)) + 1.0
@@ -105,9 +122,6 @@ def stack_depths(seq: "FoldSequence") -> tuple[int, ...]:
     each flat on the bottom, where :attr:`layers` gives them 1 and 2. Board
     thickness (STEP solids, the 3D view) is laid out by these depths.
     """
-    from cartonist.kernel.occ import overlapping_pairs
-    from cartonist.model.outline import outline_area
-
     pat = seq.pattern
     layers = seq.layers
     depth = [0] * len(pat.panels)
@@ -118,24 +132,19 @@ def stack_depths(seq: "FoldSequence") -> tuple[int, ...]:
     for face, members in by_face.items():
         if not pat.solid.has(face):
             continue
-        origin, u, w, _ = pat.solid.frame(face)
         stacks = {sign: sorted((i for i in members if layers[i] * sign > 0), key=lambda i: abs(layers[i]))
                   for sign in (-1, 1)}
-        outlines = {}
-        for i in (i for st in stacks.values() if len(st) > 1 for i in st):  # in its face's plane, counter-clockwise
-            pts = apply(pat.motions[i], pat.panel_outline(i, 8)) - origin
-            xy = np.column_stack([pts @ u, pts @ w])
-            zero = np.zeros(len(xy))
-            outlines[i] = (xy if outline_area(xy, zero) >= 0 else xy[::-1], zero)
+        test = None
         for sign in (-1, 1):
             stack = stacks[sign]
-            pairs = [(stack[a], stack[b]) for b in range(len(stack)) for a in range(b)]
-            over = {(i, j) for i, j, _ in overlapping_pairs(outlines, pairs, min_area)}
+            over: set[tuple[int, int]] = set()
+            if len(stack) > 1:  # in the face's plane; the sure pairs in plain floats
+                test = test or FaceOverlaps(pat, face, min_area)
+                over = test.decide([(stack[a], stack[b]) for b in range(len(stack)) for a in range(b)])
             for b, i in enumerate(stack):  # each on the deepest board beneath it that it overlaps
                 below = [abs(depth[j]) for j in stack[:b] if (j, i) in over]
                 depth[i] = sign * (1 + max(below, default=0))
     return tuple(depth)
-
 
 
 def misplaced_panels(seq: "FoldSequence") -> list[str]:
