@@ -153,3 +153,21 @@ def test_property_random_boxes_pass_the_audit(length, width, height, seed):
     p = synthesize((length, width, height), seed=seed)
     report = audit(p)
     assert report.ok, str(report)
+
+
+def test_overlap_test_sees_an_arc_that_bulges_past_its_corners():
+    """A half-round tab end reaches 5 mm above its corners' box; a panel standing
+    there overlaps it, and the kernel's pair test must measure the pair (by OCC)
+    rather than drop it on the corners' boxes."""
+    import numpy as np
+
+    from cartonist.kernel.occ import overlapping_pairs
+
+    square = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
+    tab = (square, [0.0, 0.0, 1.0, 0.0])  # the top edge, (10, 10) -> (0, 10), a half circle about (5, 10)
+    above = (np.array([[3.0, 11.0], [7.0, 11.0], [7.0, 13.0], [3.0, 13.0]]), [0.0] * 4)
+    hits = overlapping_pairs([tab, above], [(0, 1)], 1e-6)
+    assert [(i, j) for i, j, _ in hits] == [(0, 1)]
+    assert hits[0][2] == pytest.approx(8.0, abs=1e-6)  # the 4 x 2 mm panel lies wholly inside the half disc
+    far = (above[0] + [0.0, 4.0], above[1])  # 15 .. 17 mm up: beyond the arc's top (15 mm)
+    assert overlapping_pairs([tab, far], [(0, 1)], 1e-6) == []

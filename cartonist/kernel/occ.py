@@ -79,7 +79,7 @@ def overlapping_pairs(outlines, candidates, min_area: float) -> list[tuple[int, 
     Straight outlines (no bulges) are intersected as polygons (shapely, exact
     for polygons and some 20 times faster than an OCC boolean); an outline
     with arcs, or one shapely finds invalid, goes through OCC. Pairs whose
-    bounding boxes are apart are not intersected at all.
+    bounding boxes (arcs included) are apart are not intersected at all.
 
     Args:
         outlines: per panel ``(points, bulges)``.
@@ -93,8 +93,7 @@ def overlapping_pairs(outlines, candidates, min_area: float) -> list[tuple[int, 
     for i, j in candidates:
         for k in (i, j):
             if k not in boxes:
-                pts = np.asarray(outlines[k][0], float)
-                boxes[k] = np.concatenate([pts.min(axis=0), pts.max(axis=0)]).tolist()
+                boxes[k] = _outline_box(np.asarray(outlines[k][0], float), outlines[k][1])
         bi, bj = boxes[i], boxes[j]
         if bi[0] > bj[2] or bj[0] > bi[2] or bi[1] > bj[3] or bj[1] > bi[3]:
             continue
@@ -112,6 +111,24 @@ def overlapping_pairs(outlines, candidates, min_area: float) -> list[tuple[int, 
         if a > min_area:
             out.append((i, j, a))
     return out
+
+
+def _outline_box(pts: np.ndarray, bulges) -> list[float]:
+    """``[xmin, ymin, xmax, ymax]`` of an outline's corners, grown to hold its arcs:
+    an arc of bulge ``b`` on a chord ``c`` long lies within ``|b| c / 2`` of the
+    chord's box when it spans at most a half circle (``|b| <= 1``), and within its
+    diameter, ``c (1 + b^2) / (2 |b|)``, beyond."""
+    box = np.concatenate([pts.min(axis=0), pts.max(axis=0)]).tolist()
+    if not any(bulges):
+        return box
+    n = len(pts)
+    grow = 0.0
+    for k, b in enumerate(bulges):
+        b = abs(float(b))
+        if b:
+            c = float(np.hypot(*(pts[(k + 1) % n] - pts[k])))
+            grow = max(grow, b * c / 2 if b <= 1 else c * (1 + b * b) / (2 * b))
+    return [box[0] - grow, box[1] - grow, box[2] + grow, box[3] + grow]
 
 
 def _polygon(points: np.ndarray, bulges):
