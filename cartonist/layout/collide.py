@@ -119,14 +119,13 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
     eps = 1e-4 * pat.dims.largest
     margin = eps / 4
     layers = seq.layers
-    outlines = inset_all([pat.panel_outline(i, 4) for i in range(n)], eps / 2)
-    sizes = [len(o) for o in outlines]
-    width = max(sizes)
+    flat, starts, sizes = _inset_flat([pat.panel_outline(i, 4) for i in range(n)], eps / 2)
+    outlines = _split(flat, starts, sizes)
+    width = int(sizes.max())
     local = np.zeros((n, width, 4))
     # each outline padded to the width with its last point (repeats change no extremes)
-    first = np.cumsum([0] + sizes[:-1])
-    pad = first[:, None] + np.minimum(np.arange(width)[None, :], np.array(sizes)[:, None] - 1)
-    local[:, :, :2] = np.concatenate(outlines)[pad]
+    pad = starts[:, None] + np.minimum(np.arange(width)[None, :], sizes[:, None] - 1)
+    local[:, :, :2] = flat[pad]
     # outward on the face is the panel's own +z, unless it was folded back over
     outward: dict[str, list[float]] = {}
     for p in pat.panels:
@@ -147,7 +146,8 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
     steps_n = seq.n_steps
     all_ts, mot = seq.samples(samples_per_step)  # (T,), (T, P, 4, 4)
     step_of = np.repeat(np.arange(steps_n), per)
-    placed = SampledOutlines(mot, local, per, margin)  # outlines placed at the samples, as needed
+    placed = SampledOutlines(mot, local, per, margin,  # outlines placed at the samples, as needed
+                             (np.minimum.reduceat(flat, starts), np.maximum.reduceat(flat, starts)))
     normal = mot[:, :, :3, 2]
     iu = _pairs(n)
     keep = ~related[iu]
@@ -167,11 +167,13 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
         near[:, :-1] |= meet[1]
     # the rows: each sample and pair near, in order of sample and pair
     si, sj = np.nonzero(near)
+    if not len(si):  # no pair ever near another: nothing crosses
+        return None, ()
     key = (ks[si] * per + sj) * len(a_idx) + qs[si]
     order = np.argsort(key)
     row_key, box_hit = key[order], box[si[order], sj[order]]
     tt, qq = np.divmod(row_key, len(a_idx))
-    placed.ensure(np.concatenate((tt, tt)), np.concatenate((a_idx[qq], b_idx[qq])))
+    # (their outlines are placed: every sample of a near step and pair was, for its boxes)
     # per row (t, q) of the near pairs: each panel's extreme distances to the other's plane
     wa_g, wb_g = placed.world(tt, a_idx[qq]), placed.world(tt, b_idx[qq])  # (M, W, 3)
     da_g = np.einsum("mwc,mc->mw", wa_g - wb_g[:, :1], normal[tt, b_idx[qq]])
@@ -452,6 +454,17 @@ def _corners_through(placed, da, db, tt, jj, pj, a, b, normal, margin) -> np.nda
 
 def inset_all(outlines: list[np.ndarray], d: float) -> list[np.ndarray]:
     """:func:`inset` of every polygon of ``outlines``, all at once (the same to the bit)."""
+    return _split(*_inset_flat(outlines, d))
+
+
+def _split(flat: np.ndarray, starts: np.ndarray, sizes: np.ndarray) -> list[np.ndarray]:
+    """The polygons of :func:`_inset_flat`, each a view of ``flat`` (as ``np.split`` cuts it)."""
+    return [flat[s:s + k] for s, k in zip(starts.tolist(), sizes.tolist())]
+
+
+def _inset_flat(outlines: list[np.ndarray], d: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`inset_all` of ``outlines``, one after another in one array, and
+    where each starts and how many points it has."""
     sizes = np.array([len(o) for o in outlines])
     pts = np.concatenate(outlines)
     ends = np.cumsum(sizes)
@@ -467,8 +480,7 @@ def inset_all(outlines: list[np.ndarray], d: float) -> list[np.ndarray]:
     n_prev = n_in[prv]
     denom = 1.0 + (n_in[:, 0] * n_prev[:, 0] + n_in[:, 1] * n_prev[:, 1])
     denom = np.maximum(denom, 0.2)  # limit the miter at sharp corners
-    out = pts + d * (n_in + n_prev) / denom[:, None]
-    return [out[s:e] for s, e in zip(starts.tolist(), ends.tolist())]  # as np.split cuts it
+    return pts + d * (n_in + n_prev) / denom[:, None], starts, sizes
 
 
 def inset(pts: np.ndarray, d: float) -> np.ndarray:

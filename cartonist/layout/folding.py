@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -52,18 +52,18 @@ class FoldSequence:
         if same is not None:
             return same._tables
         n = len(self.pattern.panels)
-        cur = np.zeros(n)
+        cur = [0.0] * n  # (rows of plain floats, one array each at the end)
         starts, ends = [], []
         for st in self.steps:
-            s = cur.copy()
-            e = cur.copy()
+            s = cur[:]
+            e = cur[:]
             for r in st.rotations:
                 s[r.panel] = r.start
                 e[r.panel] = r.end
             starts.append(s)
             ends.append(e)
             cur = e
-        return np.array(starts).reshape(-1, n), np.array(ends).reshape(-1, n)
+        return np.array(starts, float).reshape(-1, n), np.array(ends, float).reshape(-1, n)
 
     def fold_time(self, t=None) -> float:
         """A fold time in ``[0, n_steps]`` from ``None``/``"closed"``, ``"flat"`` or a number.
@@ -104,10 +104,12 @@ class FoldSequence:
         out = self._angles(ts)
         return out if np.ndim(t) else out[0]
 
-    def _angles(self, ts: np.ndarray) -> np.ndarray:
-        """:meth:`angles_at` of times ``ts`` (1-D, in range, at least one step), unchecked."""
+    def _angles(self, ts: np.ndarray, k: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`angles_at` of times ``ts`` (1-D, in range, at least one step), unchecked
+        (``k``: each time's step, as computed here, when known)."""
         starts, ends = self._tables
-        k = np.minimum(np.floor(ts).astype(int), self.n_steps - 1)
+        if k is None:
+            k = np.minimum(np.floor(ts).astype(int), self.n_steps - 1)
         frac = (ts - k)[:, None]
         return starts[k] + (ends[k] - starts[k]) * frac
 
@@ -167,19 +169,23 @@ class FoldSequence:
 
     def _motions(self, ts: np.ndarray, ang: np.ndarray, frame: str = "box") -> np.ndarray:
         """:meth:`motions_at` of times ``ts`` at crease angles ``ang`` (theirs)."""
+        return self._motions_reusing(ts, ang, frame, self._reuse(ts) if len(self._tree[0]) else None)
+
+    def _motions_reusing(self, ts: np.ndarray, ang: np.ndarray, frame: str,
+                         reuse: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+        """:meth:`_motions`, given :meth:`_reuse` of ``ts`` (None without creased panels)."""
         k = len(ts)
         panels = self.pattern.panels
-        out = np.empty((k, len(panels), 4, 4))
         root = self.pattern.root
         base = self.pattern.motions[root] if frame == "box" else np.eye(4)
         if frame not in ("box", "flat"):
             raise CartonistError("frame must be 'box' or 'flat'")
-        out[:, root] = base
         hinged, dirs, points, order = self._tree
-        if not len(hinged):
-            return out
-        reuse = self._reuse(ts)
         if reuse is None:  # every motion computed
+            out = np.empty((k, len(panels), 4, 4))
+            out[:, root] = base
+            if not len(hinged):
+                return out
             rot = np.empty_like(out)
             rot[:, hinged] = axes_rotations(dirs, points, ang[:, hinged])
             for kids, parents in order:
@@ -227,15 +233,35 @@ class FoldSequence:
             _, first, of = np.unique(step, return_index=True, return_inverse=True)
         if len(first) == len(ts):
             return None
-        met = step[first]
+        anew, last = self._anew(step[first])
+        return self._need(step, first, of, anew, last)
+
+    def _anew(self, met: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For the steps ``met`` (ascending) of :meth:`_reuse`: which panels are
+        computed anew at each (it moved there or since the one before), and
+        the last of them where each panel was (both (len(met), P))."""
         moves = self._moves  # (steps + 1, P): how many steps each panel moved in, before each
-        # a panel moved in a met step or since the one before: computed there anew
         anew = moves[met + 1] - moves[np.concatenate((met[:1], met[:-1]))] > 0
         anew[0] = True
         last = np.maximum.accumulate(np.where(anew, np.arange(len(met))[:, None], 0), axis=0)
+        return anew, last
+
+    def _need(self, step: np.ndarray, first: np.ndarray, of: np.ndarray, anew: np.ndarray,
+              last: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_reuse` of times in steps ``step``, the first time of each step
+        met ``first``, each time's place among them ``of``, and :meth:`_anew`."""
         need = self.moving_table[step]
         need[first] |= anew
         return need, first[last][of]
+
+    @cached_property
+    def _grid_anew(self) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_anew` of every step, as the sample grid meets them (shared as
+        :attr:`moving_table` is)."""
+        twin = self._twin
+        if twin is not None:
+            return twin._grid_anew
+        return self._anew(np.arange(self.n_steps))
 
     @cached_property
     def _moves(self) -> np.ndarray:
@@ -255,14 +281,16 @@ class FoldSequence:
         and the motions there, shape (T, P, 4, 4). Cached."""
         cache = self._sample_cache
         if per_step not in cache:
-            ts = self._sample_times(per_step)
-            cache[per_step] = (ts, self._motions(ts, self._angles(ts)) if len(ts)
-                               else np.zeros((0, len(self.pattern.panels), 4, 4)))
+            if not self.n_steps:
+                cache[per_step] = (self._sample_times(per_step), np.zeros((0, len(self.pattern.panels), 4, 4)))
+            else:  # the grid's steps known: :meth:`_reuse` and :meth:`_angles` as they find them
+                ts, step, first, of = _grid(self.n_steps, per_step)
+                reuse = self._need(step, first, of, *self._grid_anew) if len(self._tree[0]) else None
+                cache[per_step] = (ts.copy(), self._motions_reusing(ts, self._angles(ts, step), "box", reuse))
         return cache[per_step]
 
     def _sample_times(self, per_step: int) -> np.ndarray:
-        frac = np.arange(0, per_step + 2) / (per_step + 1)
-        return (np.arange(self.n_steps)[:, None] + frac[None]).ravel()
+        return _grid(self.n_steps, per_step)[0].copy() if self.n_steps else np.zeros(0)
 
     def sample_motions(self, per_step: int, index) -> np.ndarray:
         """The motions (len(index), P, 4, 4) at samples ``index`` of
@@ -339,6 +367,26 @@ class FoldSequence:
         return folding_sequence(zero).stack_depths if zero is not None else stack_depths(self)
 
 
+@lru_cache(maxsize=256)
+def _grid(n: int, per_step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The sample times of ``n`` > 0 steps (each step's start, ``per_step``
+    interior times and its end) and how :meth:`FoldSequence._reuse` groups
+    them: each time's step (the floor: a step's end in the next step, the
+    last step's in it), the first time in each step, each time's step again
+    as its place among them. Read-only (kept: a handful of step counts)."""
+    frac = np.arange(0, per_step + 2) / (per_step + 1)
+    ts = (np.arange(n)[:, None] + frac[None]).ravel()
+    step = np.minimum(np.floor(ts).astype(int), n - 1)
+    new = np.ones(len(ts), bool)
+    new[1:] = step[1:] != step[:-1]
+    first = np.nonzero(new)[0]
+    of = np.cumsum(new) - 1
+    assert (step[1:] >= step[:-1]).all() and len(first) == n and (of == step).all()
+    for a in (ts, step, first, of):
+        a.setflags(write=False)
+    return ts, step, first, of
+
+
 def folding_sequence(pattern: Pattern) -> FoldSequence:
     """The folding sequence of ``pattern`` (deterministic; computed once per pattern).
 
@@ -393,7 +441,7 @@ def _check_complete(seq: FoldSequence) -> None:
     same = seq._twin
     if same is not None and all(p.fold_angle == q.fold_angle for p, q in zip(same.pattern.panels, seq.pattern.panels)):
         return
-    end = seq.angles_at(seq.n_steps) if seq.n_steps else np.zeros(len(seq.pattern.panels))
+    end = seq._angles(np.array([float(seq.n_steps)]))[0] if seq.n_steps else np.zeros(len(seq.pattern.panels))
     want = np.array([p.fold_angle if p.parent is not None else 0.0 for p in seq.pattern.panels])
     if not (end == want).all() and not np.allclose(end, want):  # (equal angles are close)
         bad = [seq.pattern.panels[i].name for i in np.nonzero(~np.isclose(end, want))[0]]

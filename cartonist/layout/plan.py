@@ -29,8 +29,10 @@ without collisions.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -156,14 +158,18 @@ class Planner:
         return _hinge_parallel_to_host(self.pattern, i)
 
     def fold_flaps(self, host: int, before: bool) -> None:
-        """The simple flaps on ``host`` that ride in (``before``) or fold once it stands."""
+        """The simple flaps on ``host`` that ride in (``before``) or fold once it stands
+        (a role with no panel on ``host`` adds no step: it is not looked at)."""
+        hosted = self.hosted.get(host)
+        if not hosted:
+            return
         when = "before" if before else "after"
-        for cls in mechanism_classes():
-            for role, info in cls.roles.items():
-                if not info.flap:
-                    continue
+        present = {self.panels[i].role for i in hosted}
+        for role, label, kind in _flap_roles(mechanism_classes()):
+            if role in present:
                 ids = [i for i in self.on(host, role) if self.rides_in(i) == before and not self._folds_itself(i)]
-                self.fold_to_angle(f"{info.label} on {self.panels[host].name} ({when})", cls.step_kind, ids)
+                if ids:
+                    self.fold_to_angle(f"{label} on {self.panels[host].name} ({when})", kind, ids)
 
     def _folds_itself(self, i: int) -> bool:
         mech = self.mechanism_of(i)
@@ -230,6 +236,13 @@ class Planner:
         return chain
 
 
+@lru_cache(maxsize=8)
+def _flap_roles(classes: tuple[type[Mechanism], ...]) -> tuple[tuple[str, str, str], ...]:
+    """Every simple-flap role of ``classes`` (in their order and each class's):
+    the role, its label and its class's step kind (kept per registry)."""
+    return tuple((role, info.label, cls.step_kind) for cls in classes for role, info in cls.roles.items() if info.flap)
+
+
 def _hinge_parallel_to_host(pattern: "Pattern", i: int) -> bool:
     """Is panel i's crease parallel to its host's own crease (or is the host the root)?"""
     panels = pattern.panels
@@ -238,11 +251,18 @@ def _hinge_parallel_to_host(pattern: "Pattern", i: int) -> bool:
     hosts = panels[host].crease if host is not None else None
     if own is None or hosts is None:
         return True
-    v = pattern.vertices
-    a, b = (v[j] for j in own)
-    c, d = (v[j] for j in hosts)
-    u, w = b - a, d - c
-    return bool(abs(u[0] * w[1] - u[1] * w[0]) <= 1e-9 * np.linalg.norm(u) * np.linalg.norm(w))
+    (ax, ay), (bx, by), (cx, cy), (dx, dy) = pattern.vertices[[own[0], own[1], hosts[0], hosts[1]]].tolist()
+    ux, uy, wx, wy = bx - ax, by - ay, dx - cx, dy - cy
+    cross = abs(ux * wy - uy * wx)
+    # the lengths in plain floats (np.linalg.norm's last bit may differ): decided
+    # here unless too close to call, then as numpy decides it
+    limit = 1e-9 * math.sqrt(ux * ux + uy * uy) * math.sqrt(wx * wx + wy * wy)
+    if cross <= limit * (1 - 1e-12):
+        return True
+    if cross > limit * (1 + 1e-12):
+        return False
+    u, w = np.array([ux, uy]), np.array([wx, wy])
+    return bool(cross <= 1e-9 * np.linalg.norm(u) * np.linalg.norm(w))
 
 
 def riding_flaps(pattern: "Pattern") -> dict[str, bool]:

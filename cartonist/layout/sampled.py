@@ -45,10 +45,12 @@ class SampledOutlines:
     sequence sampled ``per`` times a step (T = steps x per), placed on demand.
 
     :meth:`world` gives the placed points of the samples and panels asked
-    for by :meth:`ensure` (kept one row each, in :attr:`points`).
+    for by :meth:`ensure` (kept one row each, in :attr:`points`). ``extremes``:
+    the flat outlines' lower and upper corners (P, 2 each), when known.
     """
 
-    def __init__(self, mot: np.ndarray, local: np.ndarray, per: int, slack: float) -> None:
+    def __init__(self, mot: np.ndarray, local: np.ndarray, per: int, slack: float,
+                 extremes: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         self.mot = mot
         self.local = local
         self.per = per
@@ -60,15 +62,18 @@ class SampledOutlines:
         # each step's bounds of the placed flat bounding rectangles: a rectangle of
         # centre c and half sizes h goes to centre m c and half sizes |m_x| h_x + |m_y| h_y
         # (``slack``, far above any rounding, makes them bounds for certain)
-        lx, ly = local[:, :, 0], local[:, :, 1]
-        x0, y0, x1, y1 = lx.min(axis=1), ly.min(axis=1), lx.max(axis=1), ly.max(axis=1)
+        if extremes is None:
+            lx, ly = local[:, :, 0], local[:, :, 1]
+            x0, y0, x1, y1 = lx.min(axis=1), ly.min(axis=1), lx.max(axis=1), ly.max(axis=1)
+        else:
+            (x0, y0), (x1, y1) = extremes[0].T, extremes[1].T
         steps = t // per
         # (4, 3, per, steps, P): long rows, and the step's samples an outer axis (quick extremes)
         m = np.ascontiguousarray(mot[:, :, :3, :].reshape(steps, per, p, 3, 4).transpose(4, 3, 1, 0, 2))
         centre = m[0] * ((x0 + x1) / 2) + m[1] * ((y0 + y1) / 2) + m[2] * local[:, 0, 2] + m[3]
         half = np.abs(m[0]) * ((x1 - x0) / 2) + np.abs(m[1]) * ((y1 - y0) / 2) + slack
-        self.step_lo = (centre - half).min(axis=1).transpose(1, 2, 0)  # (steps, P, 3)
-        self.step_hi = (centre + half).max(axis=1).transpose(1, 2, 0)
+        self.step_lo = (centre - half).min(axis=1)  # (3, steps, P)
+        self.step_hi = (centre + half).max(axis=1)
 
     def ensure(self, ts: np.ndarray, ps: np.ndarray) -> None:
         """Place the outlines of panels ``ps`` at samples ``ts`` (pairwise), if not yet."""
@@ -96,7 +101,7 @@ class SampledOutlines:
         """Per step and pair (``active``: steps x pairs, the pairs active in each
         step): may the two outlines' boxes meet in that step? (Where not, they lie
         apart for certain, all step long.)"""
-        sl, sh = self.step_lo.transpose(2, 0, 1), self.step_hi.transpose(2, 0, 1)  # (3, steps, P)
+        sl, sh = self.step_lo, self.step_hi  # (3, steps, P)
         ok = np.minimum(sh[:, :, a], sh[:, :, b]) - np.maximum(sl[:, :, a], sl[:, :, b]) > -margin
         return ok[0] & ok[1] & ok[2] & active
 

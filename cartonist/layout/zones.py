@@ -57,7 +57,7 @@ def clip(poly: np.ndarray, a: np.ndarray, b: float) -> np.ndarray:
         if math.sqrt(dx * dx + dy * dy) > tol:
             res.append(p)
         ox, oy = p
-    res = _drop_collinear(res, tol)  # an edge on the line may double back: no spikes
+    res = _drop_collinear(res, tol, scale)  # an edge on the line may double back: no spikes
     if len(res) < 3:
         return np.zeros((0, 2))
     area = 0.5 * _sum([p[0] * q[1] - q[0] * p[1] for p, q in zip(res, res[1:] + res[:1])])
@@ -90,7 +90,7 @@ def _sum(v: list[float]) -> float:
     return res
 
 
-def _drop_collinear(pts: list[list[float]], tol: float) -> list[list[float]]:
+def _drop_collinear(pts: list[list[float]], tol: float, reach: float = math.inf) -> list[list[float]]:
     """The polygon without vertices on the line through their neighbours (which
     also removes an edge that doubles back along itself), the first such
     vertex after another.
@@ -100,15 +100,23 @@ def _drop_collinear(pts: list[list[float]], tol: float) -> list[list[float]]:
     ``math.hypot``'s may not match); twice the sums of the edges' coordinates
     bound that length from above, so a vertex off the line by more is let be
     without it. After a vertex goes, the look resumes at its neighbour before
-    (the vertices before that keep their neighbours, so none of them goes)."""
+    (the vertices before that keep their neighbours, so none of them goes).
+
+    ``reach`` bounds the points' coordinates (``|x|, |y| <= reach``, all but
+    rounding): an edge's sum is then at most ``4 reach``, so a cross product
+    above ``16 tol reach`` fails the first test for certain, and its vertex is
+    let be at once."""
     left = list(pts)
+    skip = 16 * tol * reach
     k = 0
     while len(left) >= 3 and k < len(left):
         n = len(left)
         (ax, ay), (bx, by), (cx, cy) = left[k - 1], left[k], left[k + 1 - n]
         ux, uy, wx, wy = bx - ax, by - ay, cx - bx, cy - by
         cross = abs(ux * wy - uy * wx)
-        if cross <= 2 * tol * max(abs(ux) + abs(uy), abs(wx) + abs(wy), tol) \
+        if cross > skip:
+            k += 1
+        elif cross <= 2 * tol * max(abs(ux) + abs(uy), abs(wx) + abs(wy), tol) \
                 and cross <= tol * max(float(np.hypot(ux, uy)), float(np.hypot(wx, wy)), tol):
             del left[k]
             k = max(k - 1, 0) if k < n - 1 else 0  # the last one gone: the first has a new neighbour

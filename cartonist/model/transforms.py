@@ -65,7 +65,8 @@ def hinge_axes(a, b, depth=0.0) -> tuple[np.ndarray, np.ndarray]:
     b = np.asarray(b, float).reshape(-1, 2)
     d = np.zeros((len(a), 3))
     d[:, :2] = b - a
-    directions = d / np.sqrt((d * d).sum(axis=1))[:, None]  # np.linalg.norm(d, axis=1)
+    dd = d * d
+    directions = d / np.sqrt((dd[:, 0] + dd[:, 1]) + dd[:, 2])[:, None]  # np.linalg.norm(d, axis=1): a short sum, in order
     points = np.zeros((len(a), 3))
     points[:, :2] = a
     dep = np.asarray(depth, float)
@@ -86,10 +87,11 @@ def axes_rotations(directions: np.ndarray, points: np.ndarray, angles_deg: np.nd
     """
     k = np.asarray(directions, float)
     pt = np.asarray(points, float)
-    kx = np.zeros((len(k), 3, 3))  # each axis's cross-product matrix
-    kx[:, 0, 1], kx[:, 0, 2] = -k[:, 2], k[:, 1]
-    kx[:, 1, 0], kx[:, 1, 2] = k[:, 2], -k[:, 0]
-    kx[:, 2, 0], kx[:, 2, 1] = -k[:, 1], k[:, 0]
+    # each axis's cross-product matrix, gathered from (kx, ky, kz, 0) in one go: a
+    # factor -1 negates exactly as unary minus does (a zero to -0.0 too), the
+    # diagonal is +0.0
+    # (C-ordered as the rest: the layout of an operand can change how a product sums)
+    kx = (np.concatenate((k, np.zeros((len(k), 1))), axis=1).take(_CROSS_AT, axis=1) * _CROSS_SIGN).reshape(-1, 3, 3)
     kx2 = kx @ kx
     if axes is not None:
         kx, kx2, pt = kx[axes], kx2[axes], pt[axes]
@@ -104,6 +106,11 @@ def axes_rotations(directions: np.ndarray, points: np.ndarray, angles_deg: np.nd
     m[..., :3, 3] = pt - (r @ pt[:, :, None])[..., 0]
     m[..., 3, 3] = 1.0
     return m
+
+
+#: where each entry of a cross-product matrix comes from in ``(kx, ky, kz, 0)``, and its sign
+_CROSS_AT = np.array([3, 2, 1, 2, 3, 0, 1, 0, 3])
+_CROSS_SIGN = np.array([1.0, -1.0, 1.0, 1.0, 1.0, -1.0, -1.0, 1.0, 1.0])
 
 
 def hinge_rotations(a, b, angles_deg) -> np.ndarray:
