@@ -18,18 +18,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from functools import cached_property, lru_cache
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 
 from cartonist.design.design import Design
 from cartonist.layout.poisson import solve_positions
+from cartonist.layout.unfold import frame_motion, unfolded
 from cartonist.model.board import crease_depth
 from cartonist.model.box import Dims
 from cartonist.model.frozen import frozen
 from cartonist.model.outline import outline_area, sample_outline
-from cartonist.model.transforms import apply, axes_rotations, hinge_axes, hinge_rotation
+from cartonist.model.transforms import apply, axes_rotations, hinge_axes
 
 #: the :meth:`Pattern.cached` key of the mechanisms' panel specs a zero-thickness layout was built from
 MECHANISM_PANELS = "mechanism_panels"
@@ -151,7 +152,8 @@ class Pattern:
         return next(i for i, p in enumerate(self.panels) if p.parent is None)
 
     def panel_points(self, i: int) -> np.ndarray:
-        return self.vertices[list(self.panels[i].vertices)]
+        """Panel ``i``'s corners in the flat, a fresh (k, 2) array."""
+        return self.vertices.take(self.panels[i].vertices, axis=0)  # as vertices[list(...)], a third of the cost
 
     def panel_area(self, i: int) -> float:
         p = self.panels[i]
@@ -381,7 +383,7 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
                 order.append(g)
     if len(order) != len(trunk):
         raise AssertionError("the crease tree does not reach every face")  # validated earlier
-    unfold = dict(_unfolded(solid, tuple((f, parent_face[f]) for f in order)))  # face -> flat corners
+    unfold = dict(unfolded(solid, tuple((f, parent_face[f]) for f in order)))  # face -> flat corners
 
     # 2. vertex identities: corners, merged across creases
     vid: dict[tuple[str, int], int] = {}
@@ -407,17 +409,18 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
     # (mechanism index, PanelSpec, vertex ids, host face, crease ids, fold angle)
     mech_panels: list[tuple[int, Any, tuple[int, ...], str, tuple[int, int], float]] = []
     mech_specs = tuple(mech.panels(design.mechanisms[mi].param_dict) for mi, mech in enumerate(mechs))
+    corners_of = {f: unfold[f].tolist() for f in order}  # plain floats: the same arithmetic, without numpy scalars
     for mi in range(len(mechs)):
         shared = None  # a corner a mechanism's panels share without a crease (a gusset's apex)
         spec_ids: list[tuple[Any, list[int]]] = []  # this mechanism's panels so far, for PanelSpec.on
         for spec in mech_specs[mi]:
             host, nb = spec.host
             k = solid.edge_index(host, nb)
-            fh = unfold[host]
+            fh = corners_of[host]
             kk = len(fh)
             ea, eb = fh[k], fh[(k + 1) % kk]
             ell = math.sqrt((eb[0] - ea[0]) * (eb[0] - ea[0]) + (eb[1] - ea[1]) * (eb[1] - ea[1]))  # |eb - ea|
-            xa0, xa1 = float(ea[0] - eb[0]) / ell, float(ea[1] - eb[1]) / ell  # frame x: from the edge's end corner to its start
+            xa0, xa1 = (ea[0] - eb[0]) / ell, (ea[1] - eb[1]) / ell  # frame x: from the edge's end corner to its start
             r_local = np.array([[xa0, -xa1], [xa1, xa0]])  # host-edge frame -> flat
             ids: list[int] = []
             # a panel on another of the mechanism's panels (PanelSpec.on) shares its points with it
@@ -448,9 +451,10 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
                 else:
                     nverts -= 1 if ids[k_shared] == nverts - 1 else 0
                     ids[k_shared] = shared
-            pts = np.array(spec.outline.points)
+            pts = spec.outline.points
             n = len(ids)
-            steps = np.matmul(r_local, (np.concatenate((pts[1:], pts[:1])) - pts)[:, :, None])  # r_local broadcast
+            edge_steps = np.array([(x1 - x0, y1 - y0) for (x0, y0), (x1, y1) in zip(pts, pts[1:] + pts[:1])])
+            steps = np.matmul(r_local, edge_steps[:, :, None])  # r_local broadcast
             flat_steps = steps[:, :, 0].tolist()
             for e in range(n):  # each edge's vector in the flat (one 2x2 product each, as r_local @ v)
                 vectors.append((ids[e], ids[(e + 1) % n], flat_steps[e]))
@@ -474,10 +478,9 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
     # 4. trunk face edge vectors, through inserted points
     trunk_loops: dict[str, list[int]] = {}
     for f in order:
-        fc = unfold[f]
-        kf = len(fc)
+        corners = corners_of[f]
+        kf = len(corners)
         loop: list[int] = []
-        corners = fc.tolist()
         for k in range(kf):
             (ax, ay), (bx, by) = corners[k], corners[(k + 1) % kf]
             ell = math.sqrt((bx - ax) * (bx - ax) + (by - ay) * (by - ay))  # |b - a|
@@ -489,12 +492,16 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
         trunk_loops[f] = loop
 
     # 5. Poisson solve: p_j - p_i = e_ij for every edge, p_0 fixed at the origin
-    uniq: dict[tuple[int, int], Any] = {}
+    seen: set[tuple[int, int]] = set()  # each edge once, either way round: the first seen keeps its vector
+    edges: list[tuple[int, int]] = []
+    edge_vectors: list[Any] = []
     for i, j, v in vectors:
-        if (j, i) in uniq or (i, j) in uniq:
-            continue
-        uniq[(i, j)] = v
-    xy, residual = solve_positions(list(uniq), np.array(list(uniq.values())), nverts)
+        key = (i, j) if i < j else (j, i)
+        if key not in seen:
+            seen.add(key)
+            edges.append((i, j))
+            edge_vectors.append(v)
+    xy, residual = solve_positions(edges, np.array(edge_vectors), nverts)
     xy -= xy.min(axis=0)
     xy = np.round(xy, 9) + 0.0
 
@@ -530,36 +537,12 @@ def zero_pattern(design: Design, check: bool = True) -> Pattern:
     turns = dict(zip(hinged, axes_rotations(dirs, points, np.array([[panels[k].fold_angle for k in hinged]]))[0]))
     motions: list[np.ndarray] = []
     for k, pn in enumerate(panels):  # parents first
-        motions.append(_frame_motion(solid, pn.face, xy[vid[(pn.face, 0)]]) if pn.parent is None
+        motions.append(frame_motion(solid, pn.face, xy[vid[(pn.face, 0)]]) if pn.parent is None
                        else motions[pn.parent] @ turns[k])
     cuts = _inner_cuts(mechs, design, solid, unfold, vid, xy, index_of)
     pattern = Pattern(design, frozen(xy), tuple(panels), tuple(frozen(mm) for mm in motions), residual, cuts=cuts)
     pattern.cached(MECHANISM_PANELS, lambda: mech_specs)  # kept for its zones, and its board layouts' zones
     return pattern
-
-
-@lru_cache(maxsize=1024)
-def _unfolded(solid, chain: tuple[tuple[str, str | None], ...]) -> tuple[tuple[str, np.ndarray], ...]:
-    """The trunk faces of ``solid`` unfolded flat along ``chain`` (each face with
-    the face it hangs on, breadth first from the root): each face's corners in
-    the flat before the solve, read-only. The same for every design of that
-    trunk on that solid, so kept."""
-    unfold: dict[str, np.ndarray] = {}
-    motion0: dict[str, np.ndarray] = {}
-    for f, p in chain:
-        if p is None:
-            unfold[f] = solid.polygon_2d(f)
-            motion0[f] = _frame_motion(solid, f, unfold[f][0])
-            continue
-        i = solid.edge_index(p, f)
-        fp = unfold[p]
-        a, b = fp[i], fp[(i + 1) % len(fp)]
-        m = motion0[p] @ hinge_rotation(a, b, solid.fold_angle(p, f))
-        motion0[f] = m
-        inv = np.linalg.inv(m)
-        local = (solid.face(f) - m[:3, 3]) @ inv[:3, :3].T
-        unfold[f] = local[:, :2]
-    return tuple((f, frozen(unfold[f])) for f, _ in chain)
 
 
 def _inner_cuts(mechs, design: Design, solid, unfold, vid, xy: np.ndarray, index_of) -> tuple[InnerCut, ...]:
@@ -579,19 +562,11 @@ def _inner_cuts(mechs, design: Design, solid, unfold, vid, xy: np.ndarray, index
             k = solid.edge_index(face, nb)
             ea = xy[vid[(face, k)]]
             eb = xy[vid[(face, (k + 1) % len(unfold[face]))]]
-            x_axis = (ea - eb) / float(np.linalg.norm(ea - eb))
-            y_axis = np.array([-x_axis[1], x_axis[0]])  # out of the face, as in a panel's frame
-            pts = np.array([eb + px * x_axis + py * y_axis for px, py in spec.points])
+            length = float(np.linalg.norm(ea - eb))
+            (ax, ay), (bx, by) = ea.tolist(), eb.tolist()
+            ux, uy = (ax - bx) / length, (ay - by) / length  # the x axis; y is (-uy, ux), out of the face
+            # eb + px x + py y, term for term in plain floats
+            pts = np.array([((bx + px * ux) + py * -uy, (by + px * uy) + py * ux) for px, py in spec.points])
             out.append(InnerCut(frozen(np.round(pts, 9) + 0.0), index_of[face], mi, spec.role, spec.closed,
                                 spec.through))
     return tuple(out)
-
-
-def _frame_motion(solid, face: str, corner0_flat: np.ndarray) -> np.ndarray:
-    """Motion taking a face laid flat in its own (u, v) frame onto the solid."""
-    origin, u, v, n = solid.frame(face)
-    m = np.eye(4)
-    m[:3, 0], m[:3, 1], m[:3, 2] = u, v, n
-    m[:3, 3] = origin - u * corner0_flat[0] - v * corner0_flat[1]
-    return m
-

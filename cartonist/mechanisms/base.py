@@ -110,6 +110,8 @@ class Param:
 #: synthesis binds the same few sites again and again
 _RANGES: dict = {}
 _RANGES_KEPT = 4096
+#: the same ranges as :meth:`Mechanism.draw` draws from them: names, lower ends and widths
+_BOUNDS: dict = {}
 
 
 @dataclass(frozen=True)
@@ -345,10 +347,17 @@ class Mechanism(ABC):
     # -- sampling and checking ------------------------------------------
     def draw(self, rng: np.random.Generator) -> dict[str, float]:
         """One draw of every parameter, uniform in its range."""
-        r = self._ranges()
-        lo = np.array([v[0] for v in r.values()])
-        hi = np.array([v[1] for v in r.values()])
-        return dict(zip(r, (lo + (hi - lo) * rng.random(len(lo))).tolist()))
+        key = (type(self), self.site)
+        bounds = _BOUNDS.get(key)
+        if bounds is None:  # the ranges as arrays, once per mechanism type and site, as _RANGES
+            r = self._ranges()
+            lo = np.array([v[0] for v in r.values()])
+            hi = np.array([v[1] for v in r.values()])
+            if len(_BOUNDS) >= _RANGES_KEPT:
+                _BOUNDS.clear()
+            bounds = _BOUNDS[key] = (tuple(r), lo, hi - lo)
+        names, lo, span = bounds
+        return dict(zip(names, (lo + span * rng.random(len(lo))).tolist()))
 
     def sample(self, rng: np.random.Generator) -> dict[str, float]:
         """Parameters drawn in range and redrawn until the constraints hold.

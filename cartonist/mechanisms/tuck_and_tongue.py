@@ -89,6 +89,9 @@ _PHI = np.linspace(0.0, math.pi / 2, 181)[1:]  # lid angles from closed, for the
 #: rules 2: the dust flaps cover at least this fraction of their edge
 COVERAGE = 0.85
 
+#: per mechanism type and site, how far the closed tuck drifts from each side wall's plane per mm down it
+_DRIFTS: dict = {}
+
 
 class TuckAndTongue(TongueLock, Mechanism):
     """Tuck-and-tongue on lid ``site.face``; the tuck hangs towards ``site.edge``."""
@@ -555,14 +558,18 @@ class TuckAndTongue(TongueLock, Mechanism):
         touch a dust flap: :meth:`lock_zone`, plus how much farther from that plane
         the tuck's tip lies than its crease where the side wall leans in over the
         tuck (0 on a box), so the band reaches the tip as beside a square wall."""
-        geometry = self.site.geometry
-        a, b = geometry.edge(self.tuck_wall, self.lid)
-        down = np.cross(geometry.normal(self.tuck_wall), (b - a) / np.linalg.norm(b - a))  # the closed tuck, away from the lid
+        key = (type(self), self.site)
+        drifts = _DRIFTS.get(key)  # the type's and site's alone; each design binds its mechanisms afresh
+        if drifts is None:
+            geometry = self.site.geometry
+            a, b = geometry.edge(self.tuck_wall, self.lid)
+            down = np.cross(geometry.normal(self.tuck_wall), (b - a) / np.linalg.norm(b - a))  # the closed tuck, away from the lid
+            if len(_DRIFTS) >= 4096:
+                _DRIFTS.clear()
+            # mm farther from each side wall's plane per mm down the tuck
+            drifts = _DRIFTS[key] = tuple(-float(down @ geometry.normal(wall)) for wall in self.side_walls)
         z = self.lock_zone(p)
-        out = []
-        for wall in self.side_walls:
-            drift = -float(down @ geometry.normal(wall))  # mm farther from the wall's plane per mm down the tuck
-            out.append(z + p["tuck_depth"] * drift if drift > 1e-9 else z)
+        out = [z + p["tuck_depth"] * drift if drift > 1e-9 else z for drift in drifts]
         return out[0], out[1]
 
     def _tongue_panel(self, p: Mapping[str, float], tol: float) -> PanelSpec:

@@ -31,9 +31,9 @@ class Outline:
     bulges: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
-        pts = tuple((float(x), float(y)) for x, y in self.points)
+        pts = tuple([(float(x), float(y)) for x, y in self.points])  # a list first: faster than a generator
         object.__setattr__(self, "points", pts)
-        b = tuple(float(v) for v in self.bulges) or (0.0,) * len(pts)
+        b = tuple([float(v) for v in self.bulges]) or (0.0,) * len(pts)
         if len(b) != len(pts):
             raise CartonistError("one bulge per edge is required")
         object.__setattr__(self, "bulges", b)
