@@ -171,3 +171,23 @@ def test_overlap_test_sees_an_arc_that_bulges_past_its_corners():
     assert hits[0][2] == pytest.approx(8.0, abs=1e-6)  # the 4 x 2 mm panel lies wholly inside the half disc
     far = (above[0] + [0.0, 4.0], above[1])  # 15 .. 17 mm up: beyond the arc's top (15 mm)
     assert overlapping_pairs([tab, far], [(0, 1)], 1e-6) == []
+
+
+def test_the_layout_solve_agrees_with_the_sparse_route_and_takes_it_for_a_singular_system():
+    """The Poisson solve with kept factors gives the sparse products' positions to
+    the bit; a vertex no edge reaches (a singular Laplacian) gives NaN and a
+    warning, as the sparse route does, not an exception."""
+    from scipy.sparse.linalg import MatrixRankWarning
+
+    from cartonist.layout import poisson
+
+    rng = np.random.default_rng(3)
+    edges = [(0, 1), (1, 2), (2, 0), (2, 3), (3, 4), (4, 1)]
+    vectors = rng.normal(size=(len(edges), 2))
+    ends = np.array(edges)
+    xy, res = poisson.solve_positions(edges, vectors, 5)
+    xy_sparse, res_sparse = poisson._solve_sparse(ends[:, 0], ends[:, 1], vectors, 5)
+    assert np.array_equal(xy, xy_sparse) and res == res_sparse
+    with pytest.warns(MatrixRankWarning):
+        xy, res = poisson.solve_positions(edges, vectors, 6)  # vertex 5 on no edge
+    assert np.isnan(xy[1:]).all() and np.isnan(res)

@@ -64,12 +64,17 @@ class _System:
 @lru_cache(maxsize=2048)
 def _system(edges: tuple[tuple[int, int], ...], n: int) -> _System | None:
     """The :class:`_System` of ``edges`` on ``n`` vertices, or None for an edge
-    from a vertex to itself (solved by the general sparse route)."""
+    from a vertex to itself or a singular Laplacian (a vertex no edge reaches):
+    those take the general sparse route, which warns and gives NaN as
+    :func:`~scipy.sparse.linalg.spsolve` does."""
     ends = np.array(edges, dtype=np.int64).reshape(-1, 2)
     i, j = ends[:, 0], ends[:, 1]
     if (i == j).any():  # pragma: no cover - an edge from a vertex to itself
         return None
-    return _System(i, j, n)
+    try:
+        return _System(i, j, n)
+    except RuntimeError:  # splu: "Factor is exactly singular"
+        return None
 
 
 def solve_positions(edges: list[tuple[int, int]], vectors: np.ndarray, n: int) -> tuple[np.ndarray, float]:
@@ -78,7 +83,7 @@ def solve_positions(edges: list[tuple[int, int]], vectors: np.ndarray, n: int) -
     twice, either way round), and the largest residual of an edge."""
     rhs = np.asarray(vectors, float).reshape(-1, 2)
     system = _system(tuple(edges), n)
-    if system is None:  # pragma: no cover - an edge from a vertex to itself: the general sparse route
+    if system is None:  # an edge from a vertex to itself, or a vertex no edge reaches: the general sparse route
         ends = np.array(edges, dtype=np.int64).reshape(-1, 2)
         return _solve_sparse(ends[:, 0], ends[:, 1], rhs, n)
     # bincount adds its weights one by one in order from 0, as np.add.at would

@@ -3,8 +3,7 @@
 :func:`cartonist.layout.pattern.zero_pattern` lays a design's trunk faces out
 flat by turning each about its crease with the face it hangs on, from the root
 face out; the corners it gets are the start of its layout. They depend on the
-solid and the tree alone, and each face's on its path from the root alone, so
-both are kept.
+solid and the tree alone, so they are kept.
 """
 
 from __future__ import annotations
@@ -25,32 +24,21 @@ def unfolded(solid, chain: tuple[tuple[str, str | None], ...]) -> tuple[tuple[st
     the face it hangs on, breadth first from the root): each face's corners in
     the flat before the solve, read-only. The same for every design of that
     trunk on that solid, so kept."""
-    paths: dict[str, tuple[str, ...]] = {}
-    out = []
+    unfold: dict[str, np.ndarray] = {}
+    motion: dict[str, np.ndarray] = {}  # per face, the motion taking its flat corners onto the solid
     for f, p in chain:
-        paths[f] = (f,) if p is None else paths[p] + (f,)
-        out.append((f, _unfolded_face(solid, paths[f])[1]))
-    return tuple(out)
-
-
-@lru_cache(maxsize=4096)
-def _unfolded_face(solid, path: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """The last face of ``path`` (faces of ``solid`` from the root, each hanging
-    on the one before) unfolded flat along it: the motion taking its flat
-    corners onto the solid, and those corners (read-only). A face's unfolding
-    depends on its path alone, which many trunks share, so each is kept."""
-    f = path[-1]
-    if len(path) == 1:
-        corners = solid.polygon_2d(f)
-        return frozen(frame_motion(solid, f, corners[0])), frozen(corners)
-    p = path[-2]
-    motion_p, fp = _unfolded_face(solid, path[:-1])
-    i = solid.edge_index(p, f)
-    a, b = fp[i], fp[(i + 1) % len(fp)]
-    m = motion_p @ hinge_rotation(a, b, solid.fold_angle(p, f))
-    inv = np.linalg.inv(m)
-    local = (solid.face(f) - m[:3, 3]) @ inv[:3, :3].T
-    return frozen(m), frozen(local[:, :2])
+        if p is None:
+            unfold[f] = solid.polygon_2d(f)
+            motion[f] = frame_motion(solid, f, unfold[f][0])
+            continue
+        i = solid.edge_index(p, f)
+        fp = unfold[p]
+        a, b = fp[i], fp[(i + 1) % len(fp)]
+        m = motion[f] = motion[p] @ hinge_rotation(a, b, solid.fold_angle(p, f))
+        inv = np.linalg.inv(m)
+        local = (solid.face(f) - m[:3, 3]) @ inv[:3, :3].T
+        unfold[f] = local[:, :2]
+    return tuple((f, frozen(unfold[f])) for f, _ in chain)
 
 
 def frame_motion(solid, face: str, corner0_flat: np.ndarray) -> np.ndarray:

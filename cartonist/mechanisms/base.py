@@ -45,11 +45,12 @@ adds one from anywhere.
 
 from __future__ import annotations
 
+import functools
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, ClassVar, Iterable, Mapping
+from typing import TYPE_CHECKING, Any, Callable, ClassVar, Iterable, Mapping, TypeVar
 
 import numpy as np
 
@@ -57,6 +58,8 @@ from cartonist.errors import CartonistError
 from cartonist.model.box import Dims
 from cartonist.model.outline import Outline
 from cartonist.model.solid import Solid
+
+_T = TypeVar("_T")
 
 if TYPE_CHECKING:  # pragma: no cover - types only
     from cartonist.layout.plan import Planner
@@ -106,12 +109,32 @@ class Param:
     since: int = 1
 
 
-#: each mechanism type's parameter ranges per site (:meth:`Mechanism._ranges`):
-#: synthesis binds the same few sites again and again
-_RANGES: dict = {}
-_RANGES_KEPT = 4096
-#: the same ranges as :meth:`Mechanism.draw` draws from them: names, lower ends and widths
-_BOUNDS: dict = {}
+#: how many (mechanism type, site) results each :func:`per_site` method keeps
+PER_SITE_KEPT = 4096
+
+
+def per_site(method: Callable[[Any], _T]) -> Callable[[Any], _T]:
+    """A mechanism's method of no arguments, computed once per mechanism type and
+    site (:class:`Site`) and kept on the instance too: synthesis binds the same few
+    sites again and again, and each design binds its mechanisms afresh. What it
+    returns is shared: read it, never change it."""
+    store: dict = {}
+    slot = "_per_site_" + method.__name__
+
+    @functools.wraps(method)
+    def get(self):
+        got = self.__dict__.get(slot)
+        if got is None:
+            key = (type(self), self.site)
+            got = store.get(key)
+            if got is None:
+                if len(store) >= PER_SITE_KEPT:
+                    store.clear()
+                got = store[key] = method(self)
+            self.__dict__[slot] = got
+        return got
+
+    return get
 
 
 @dataclass(frozen=True)
@@ -299,25 +322,24 @@ class Mechanism(ABC):
 
     def __init__(self, site: Site) -> None:
         self.site = site
-        self._range_cache: dict[str, tuple[float, float]] | None = None
 
     @classmethod
     def param_names(cls, rules: int = RULES) -> tuple[str, ...]:
         """The parameters a design with geometry ``rules`` gives this mechanism."""
         return tuple(q.name for q in cls.PARAMS if q.since <= rules)
 
+    @per_site
     def _ranges(self) -> dict[str, tuple[float, float]]:
         """:meth:`ranges`, computed once per mechanism type and site (read it, never change it)."""
-        if self._range_cache is None:
-            key = (type(self), self.site)
-            r = _RANGES.get(key)
-            if r is None:
-                r = self.ranges()
-                if len(_RANGES) >= _RANGES_KEPT:
-                    _RANGES.clear()
-                _RANGES[key] = r
-            self._range_cache = r
-        return self._range_cache
+        return self.ranges()
+
+    @per_site
+    def _bounds(self) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+        """The ranges as :meth:`draw` draws from them: names, lower ends and widths."""
+        r = self._ranges()
+        lo = np.array([v[0] for v in r.values()])
+        hi = np.array([v[1] for v in r.values()])
+        return tuple(r), lo, hi - lo
 
     # -- declarations -------------------------------------------------
     @abstractmethod
@@ -347,16 +369,7 @@ class Mechanism(ABC):
     # -- sampling and checking ------------------------------------------
     def draw(self, rng: np.random.Generator) -> dict[str, float]:
         """One draw of every parameter, uniform in its range."""
-        key = (type(self), self.site)
-        bounds = _BOUNDS.get(key)
-        if bounds is None:  # the ranges as arrays, once per mechanism type and site, as _RANGES
-            r = self._ranges()
-            lo = np.array([v[0] for v in r.values()])
-            hi = np.array([v[1] for v in r.values()])
-            if len(_BOUNDS) >= _RANGES_KEPT:
-                _BOUNDS.clear()
-            bounds = _BOUNDS[key] = (tuple(r), lo, hi - lo)
-        names, lo, span = bounds
+        names, lo, span = self._bounds()
         return dict(zip(names, (lo + span * rng.random(len(lo))).tolist()))
 
     def sample(self, rng: np.random.Generator) -> dict[str, float]:

@@ -79,7 +79,7 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover - types only
     from cartonist.layout.plan import Planner
 
-from cartonist.mechanisms.base import MIN_FEATURE, Mechanism, PanelSpec, Param, Role, Zone, clean, mirror_x
+from cartonist.mechanisms.base import MIN_FEATURE, Mechanism, PanelSpec, Param, Role, Zone, clean, mirror_x, per_site
 from cartonist.mechanisms.tongue_lock import FRONT_TAPER, REAR_TAPER, TongueLock
 from cartonist.model.box import OPPOSITE, neighbours
 from cartonist.model.outline import QUARTER_BULGE, Outline
@@ -89,8 +89,6 @@ _PHI = np.linspace(0.0, math.pi / 2, 181)[1:]  # lid angles from closed, for the
 #: rules 2: the dust flaps cover at least this fraction of their edge
 COVERAGE = 0.85
 
-#: per mechanism type and site, how far the closed tuck drifts from each side wall's plane per mm down it
-_DRIFTS: dict = {}
 
 
 class TuckAndTongue(TongueLock, Mechanism):
@@ -558,19 +556,17 @@ class TuckAndTongue(TongueLock, Mechanism):
         touch a dust flap: :meth:`lock_zone`, plus how much farther from that plane
         the tuck's tip lies than its crease where the side wall leans in over the
         tuck (0 on a box), so the band reaches the tip as beside a square wall."""
-        key = (type(self), self.site)
-        drifts = _DRIFTS.get(key)  # the type's and site's alone; each design binds its mechanisms afresh
-        if drifts is None:
-            geometry = self.site.geometry
-            a, b = geometry.edge(self.tuck_wall, self.lid)
-            down = np.cross(geometry.normal(self.tuck_wall), (b - a) / np.linalg.norm(b - a))  # the closed tuck, away from the lid
-            if len(_DRIFTS) >= 4096:
-                _DRIFTS.clear()
-            # mm farther from each side wall's plane per mm down the tuck
-            drifts = _DRIFTS[key] = tuple(-float(down @ geometry.normal(wall)) for wall in self.side_walls)
         z = self.lock_zone(p)
-        out = [z + p["tuck_depth"] * drift if drift > 1e-9 else z for drift in drifts]
+        out = [z + p["tuck_depth"] * drift if drift > 1e-9 else z for drift in self._drifts()]
         return out[0], out[1]
+
+    @per_site
+    def _drifts(self) -> tuple[float, ...]:
+        """Per side wall, how many mm farther from its plane the closed tuck lies per mm down it."""
+        geometry = self.site.geometry
+        a, b = geometry.edge(self.tuck_wall, self.lid)
+        down = np.cross(geometry.normal(self.tuck_wall), (b - a) / np.linalg.norm(b - a))  # the closed tuck, away from the lid
+        return tuple(-float(down @ geometry.normal(wall)) for wall in self.side_walls)
 
     def _tongue_panel(self, p: Mapping[str, float], tol: float) -> PanelSpec:
         """The tongue, on the tuck wall's edge towards the lid, over the closed lid."""
