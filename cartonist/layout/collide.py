@@ -25,18 +25,27 @@ from __future__ import annotations
 import heapq
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cartonist.layout.crossing import chords_inside, overlap_on_cut_line, overlap_seen_along, padded, polygons_overlap
+from cartonist.layout.crossing import (
+    chords_inside,
+    crossed,
+    flipped,
+    overlap_on_cut_line,
+    overlap_seen_along,
+    padded,
+    polygons_overlap,
+    sides,
+)
 from cartonist.layout.offset import dot3
 from cartonist.layout.sampled import SampledOutlines, placed_outline
 
 if TYPE_CHECKING:  # pragma: no cover - types only
     from cartonist.layout.folding import FoldSequence
 
-__all__ = ["Collision", "Contact", "collision_scan", "find_collision", "inset", "inset_all", "polygons_overlap"]
+__all__ = ["Collision", "Contact", "collision_scan", "find_collision", "inset", "polygons_overlap"]
 
 
 @dataclass(frozen=True)
@@ -121,19 +130,10 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
     layers = seq.layers
     flat, starts, sizes = _inset_flat([pat.panel_outline(i, 4) for i in range(n)], eps / 2)
     outlines = _split(flat, starts, sizes)
-    width = int(sizes.max())
-    local = np.zeros((n, width, 4))
-    # each outline padded to the width with its last point (repeats change no extremes)
-    pad = starts[:, None] + np.minimum(np.arange(width)[None, :], sizes[:, None] - 1)
-    local[:, :, :2] = flat[pad]
-    # outward on the face is the panel's own +z, unless it was folded back over
-    outward: dict[str, list[float]] = {}
-    for p in pat.panels:
-        if p.face not in outward:
-            outward[p.face] = pat.solid.normal(p.face).tolist()
+    # each panel's height: outward on the face is the panel's own +z, unless it was folded back over
+    outward = {f: pat.solid.normal(f).tolist() for f in {p.face for p in pat.panels}}  # (as plain floats, once)
     flip = [1.0 if dot3(pat.motions[i][:3, 2].tolist(), outward[p.face]) >= 0 else -1.0 for i, p in enumerate(pat.panels)]
-    local[:, :, 2] = np.array([-layers[i] * eps * flip[i] for i in range(n)])[:, None]
-    local[:, :, 3] = 1.0
+    z = np.array([-layers[i] * eps * flip[i] for i in range(n)])
     related = np.eye(n, dtype=bool)
     for i, p in enumerate(pat.panels):
         if p.parent is not None:
@@ -146,18 +146,16 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
     steps_n = seq.n_steps
     all_ts, mot = seq.samples(samples_per_step)  # (T,), (T, P, 4, 4)
     step_of = np.repeat(np.arange(steps_n), per)
-    placed = SampledOutlines(mot, local, per, margin,  # outlines placed at the samples, as needed
-                             (np.minimum.reduceat(flat, starts), np.maximum.reduceat(flat, starts)))
+    placed = SampledOutlines(mot, flat, starts, sizes, z, per, margin)  # outlines placed at the samples, as needed
     normal = mot[:, :, :3, 2]
     iu = _pairs(n)
     keep = ~related[iu]
     a_idx, b_idx = iu[0][keep], iu[1][keep]
     moving = seq.moving_table  # (steps, P)
     active_step = moving[:, a_idx] | moving[:, b_idx]  # (steps, Q)
-    # the pairs' bounding boxes meet (only where the pair is active: nothing else is looked at)
-    step_near = placed.steps_near(active_step, a_idx, b_idx, margin)
-    ks, qs, meet = placed.boxes_meet(active_step, a_idx, b_idx, margin, spans=(0, 1) if corners else (0,),
-                                     near=step_near)  # (S, per) and (S, per - 1): per near step and pair, its samples
+    # the pairs' bounding boxes meet (only where the pair is active: nothing else is looked at),
+    # (S, per) and (S, per - 1): per near step and pair, its samples
+    ks, qs, meet = placed.boxes_meet(active_step, a_idx, b_idx, margin, spans=(0, 1) if corners else (0,))
     box = meet[0]
     near = box.copy()  # plane sides are needed one sample either side of a box hit
     near[:, 1:] |= box[:, :-1]
@@ -181,16 +179,14 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
     amax, amin = da_g.max(axis=1), da_g.min(axis=1)
     bmax, bmin = db_g.max(axis=1), db_g.min(axis=1)
     straddle = (amax > margin) & (amin < -margin) & (bmax > margin) & (bmin < -margin) & box_hit
-    side_a = np.where(amin > margin, 1, np.where(amax < -margin, -1, 0))
-    side_b = np.where(bmin > margin, 1, np.where(bmax < -margin, -1, 0))
+    side_a, side_b = sides(amin, amax, margin), sides(bmin, bmax, margin)
     # each row's row at the sample before, in the same step (or none)
     prev = np.full(len(tt), -1)
-    if len(tt):
-        pos = np.searchsorted(row_key, row_key - len(a_idx))
-        pos = np.minimum(pos, len(row_key) - 1)
-        hit = row_key[pos] == row_key - len(a_idx)
-        prev[hit] = pos[hit]
-    ok = (prev >= 0) & (tt > 0)
+    pos = np.searchsorted(row_key, row_key - len(a_idx))
+    pos = np.minimum(pos, len(row_key) - 1)
+    hit = row_key[pos] == row_key - len(a_idx)
+    prev[hit] = pos[hit]
+    ok = prev >= 0
     ok[ok] &= step_of[tt[ok] - 1] == step_of[tt[ok]]
     jj = np.nonzero(ok)[0]
     pj = prev[jj]
@@ -198,8 +194,7 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
     # other's plane to the other side while the other left its side too: they
     # passed through each other, if they overlap seen along the normal (a
     # swinging panel whose *plane* sweeps past a panel does not count)
-    sa0, sa1, sb0, sb1 = side_a[pj], side_a[jj], side_b[pj], side_b[jj]
-    flips = jj[((sa0 * sa1 < 0) & (sb0 != 0) & (sb1 != sb0)) | ((sb0 * sb1 < 0) & (sa0 != 0) & (sa1 != sa0))]
+    flips = jj[flipped(side_a[pj], side_a[jj], side_b[pj], side_b[jj])]
     # between two samples of a step, a corner of one went through the other's
     # plane inside the other (kind 3)
     corner_rows = jj[_corners_through(placed, da_g, db_g, tt, jj, pj, a_idx[qq[jj]], b_idx[qq[jj]], normal, margin)] \
@@ -207,7 +202,7 @@ def _scan(seq: "FoldSequence", samples_per_step: int, corners: bool | None,
     queue = [(t, kind, q) for kind, rows in ((0, np.nonzero(straddle)[0]), (1, flips), (3, corner_rows))
              for t, q in zip(tt[rows].tolist(), qq[rows].tolist())]
     heapq.heapify(queue)
-    designed = _Designed(pat, outlines, local[:, 0, 2], mot, step_of, margin, eps, layers, seq, all_ts)
+    designed = _Designed(pat, outlines, z, mot, step_of, margin, eps, layers, seq, all_ts)
     scanned: set[int] = set()
     while queue:
         t, kind, q = heapq.heappop(queue)
@@ -275,7 +270,8 @@ class _Designed:
         self.layers = layers
         self._zones = None
         self._accept: dict[tuple[int, int], list] = {}
-        self._cut: dict[tuple, Any] = {}  # the zones' widths and the outlines less them
+        self._extents: dict[tuple[int, int], float] = {}  # the zones' widths
+        self._cores: dict[tuple, list[np.ndarray]] = {}  # the outlines less zones
         self._fine: dict[tuple[float, float], np.ndarray] = {}
 
     @property
@@ -299,9 +295,9 @@ class _Designed:
 
     def _extent(self, a: int, k: int) -> float:
         """How wide zone ``k`` of panel ``a`` is on its outline (cached: pairs share it)."""
-        if (a, k) not in self._cut:
-            self._cut[a, k] = self.zones[a][k].extent(self.outlines[a])
-        return self._cut[a, k]
+        if (a, k) not in self._extents:
+            self._extents[a, k] = self.zones[a][k].extent(self.outlines[a])
+        return self._extents[a, k]
 
     def zones_of(self, a: int, b: int) -> tuple[str, str] | None:
         """The names of the zones of ``a`` and ``b`` that accept each other, or None."""
@@ -316,12 +312,12 @@ class _Designed:
         by those zones)."""
         zones = self._accepting(a, b)
         key = (a, tuple(id(z) for z in zones))
-        if key not in self._cut:
+        if key not in self._cores:
             parts = [self.outlines[a]]
             for z in zones:
                 parts = [r for poly in parts for r in z.outside(poly)]
-            self._cut[key] = parts
-        return self._cut[key]
+            self._cores[key] = parts
+        return self._cores[key]
 
     def _refined_motions(self, t0: float, t1: float) -> np.ndarray:
         """Every panel's motions (REFINE + 1, P, 4, 4) at the fine samples
@@ -356,15 +352,13 @@ class _Designed:
         other = np.concatenate((np.arange(count, 2 * count), np.arange(count)))  # the other side of each
         n = np.concatenate((np.broadcast_to(nb, (count,) + nb.shape), np.broadcast_to(na, (count,) + na.shape)))
         d = _distances(w, w[other, :, :1], n)  # (2B, T, width)
-        side = np.where(d.min(axis=2) > m, 1, np.where(d.max(axis=2) < -m, -1, 0))  # (2B, T)
+        side = sides(d.min(axis=2), d.max(axis=2), m)  # (2B, T)
         # consecutive samples of one step
         pair = np.zeros(len(ts), bool)
         pair[1:] = (np.diff(ts) == 1) & (self.step_of[ts[1:]] == self.step_of[ts[:-1]])
         # one went through the other's plane while the other left its side
-        through = side[:, :-1] * side[:, 1:] < 0
-        left = (side[:, :-1] != 0) & (side[:, 1:] != side[:, :-1])
         flip = np.zeros((count, len(ts)), bool)
-        flip[:, 1:] = (through[:count] & left[count:]) | (through[count:] & left[:count])
+        flip[:, 1:] = flipped(side[:count, :-1], side[:count, 1:], side[count:, :-1], side[count:, 1:])
         straddle = (side[:count] == 0) & (side[count:] == 0)
         # a corner of either crossed the other's plane inside it (the quick test of the chords)
         kk, xs = np.nonzero(_went(d, m) & pair)
@@ -428,7 +422,7 @@ def _went(d: np.ndarray, m: float) -> np.ndarray:
     """Per body and sample (``d``: B, T, W): did a corner cross the plane (by more
     than ``m`` either side) since the sample before?"""
     out = np.zeros(d.shape[:2], bool)
-    out[:, 1:] = (((d[:, :-1] > m) & (d[:, 1:] < -m)) | ((d[:, :-1] < -m) & (d[:, 1:] > m))).any(axis=2)
+    out[:, 1:] = crossed(d[:, :-1], d[:, 1:], m).any(axis=2)
     return out
 
 
@@ -443,7 +437,7 @@ def _corners_through(placed, da, db, tt, jj, pj, a, b, normal, margin) -> np.nda
         return out
     d = np.stack((da, db))  # (2, M, W): each way
     d0, d1 = d[:, pj], d[:, jj]
-    way, r = np.nonzero(((np.minimum(d0, d1) < -margin) & (np.maximum(d0, d1) > margin)).any(axis=2))
+    way, r = np.nonzero(crossed(d0, d1, margin).any(axis=2))
     if len(r):
         p, q = np.where(way == 0, a[r], b[r]), np.where(way == 0, b[r], a[r])  # the corners' panel, the plane's
         t1 = tt[jj[r]]
@@ -452,19 +446,15 @@ def _corners_through(placed, da, db, tt, jj, pj, a, b, normal, margin) -> np.nda
     return out
 
 
-def inset_all(outlines: list[np.ndarray], d: float) -> list[np.ndarray]:
-    """:func:`inset` of every polygon of ``outlines``, all at once (the same to the bit)."""
-    return _split(*_inset_flat(outlines, d))
-
-
 def _split(flat: np.ndarray, starts: np.ndarray, sizes: np.ndarray) -> list[np.ndarray]:
     """The polygons of :func:`_inset_flat`, each a view of ``flat`` (as ``np.split`` cuts it)."""
     return [flat[s:s + k] for s, k in zip(starts.tolist(), sizes.tolist())]
 
 
 def _inset_flat(outlines: list[np.ndarray], d: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`inset_all` of ``outlines``, one after another in one array, and
-    where each starts and how many points it has."""
+    """:func:`inset` of every polygon of ``outlines``, all at once (the same to
+    the bit), one after another in one array, and where each starts and how
+    many points it has."""
     sizes = np.array([len(o) for o in outlines])
     pts = np.concatenate(outlines)
     ends = np.cumsum(sizes)

@@ -21,12 +21,34 @@ import math
 
 import numpy as np
 
-__all__ = ["chords_inside", "overlap_on_cut_line", "overlap_seen_along", "padded", "polygons_overlap"]
+__all__ = ["chords_inside", "crossed", "flipped", "overlap_on_cut_line", "overlap_seen_along", "padded",
+           "polygons_overlap", "sides"]
 
 
 def padded(pts: np.ndarray, width: int) -> np.ndarray:
     """Points ``pts`` (n, ...) padded to ``width`` with repeats of the last one."""
     return pts if len(pts) == width else pts[np.minimum(np.arange(width), len(pts) - 1)]
+
+
+def crossed(d0: np.ndarray, d1: np.ndarray, margin: float) -> np.ndarray:
+    """Elementwise: did a point at distance ``d0``, then ``d1``, from a plane go
+    through it (from more than ``margin`` on one side to more on the other)?"""
+    return (np.minimum(d0, d1) < -margin) & (np.maximum(d0, d1) > margin)
+
+
+def sides(lo: np.ndarray, hi: np.ndarray, margin: float) -> np.ndarray:
+    """The side of a plane a polygon lies on, from its points' least and greatest
+    distances ``lo``, ``hi`` to it: 1 or -1 wholly on one side (by more than
+    ``margin``), else 0."""
+    return np.where(lo > margin, 1, np.where(hi < -margin, -1, 0))
+
+
+def flipped(sa0: np.ndarray, sa1: np.ndarray, sb0: np.ndarray, sb1: np.ndarray) -> np.ndarray:
+    """Between two samples, did polygon A go wholly from one side of B's plane to
+    the other while B left its side of A's, or the other way round? (``sa0``,
+    ``sa1``: A's :func:`sides` of B's plane at the two samples; ``sb0``,
+    ``sb1``: B's of A's.)"""
+    return ((sa0 * sa1 < 0) & (sb0 != 0) & (sb1 != sb0)) | ((sb0 * sb1 < 0) & (sa0 != 0) & (sa1 != sa0))
 
 
 def chords_inside(p0, p1, d0, d1, q, n, margin) -> np.ndarray:
@@ -37,7 +59,7 @@ def chords_inside(p0, p1, d0, d1, q, n, margin) -> np.ndarray:
     Only the corners that crossed the plane are tested (each on its own, so
     which others crossed changes nothing, nor do the other rows)."""
     out = np.zeros(len(d0), bool)
-    rr, pp = np.nonzero((np.minimum(d0, d1) < -margin) & (np.maximum(d0, d1) > margin))  # the corners through the plane
+    rr, pp = np.nonzero(crossed(d0, d1, margin))  # the corners through the plane
     if not len(rr):
         return out
     c0, c1 = d0[rr, pp], d1[rr, pp]

@@ -13,8 +13,10 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cached_property, lru_cache, wraps
+from typing import TypeVar
 
 import numpy as np
 
@@ -22,6 +24,23 @@ from cartonist.errors import CartonistError
 from cartonist.layout.pattern import Pattern
 from cartonist.layout.plan import FoldStep
 from cartonist.model.transforms import axes_rotations, hinge_axes
+
+_T = TypeVar("_T")
+
+
+def _shared(f: Callable[[FoldSequence], _T]) -> cached_property[_T]:
+    """A cached property of a sequence that a board's pattern folding in its
+    zero-thickness layout's steps shares with that layout's sequence (its
+    :attr:`FoldSequence._twin`: the same steps and panel tree); ``f`` computes
+    it where there is none."""
+    name = f.__name__
+
+    @wraps(f)
+    def get(self: FoldSequence) -> _T:
+        twin = self._twin
+        return f(self) if twin is None else getattr(twin, name)
+
+    return cached_property(get)
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,13 +63,10 @@ class FoldSequence:
         return len(self.steps)
 
     # -- angles ----------------------------------------------------------
-    @cached_property
+    @_shared
     def _tables(self) -> tuple[np.ndarray, np.ndarray]:
         """Per step (rows) and panel (columns): angle at step start and end
         (a board's pattern shares its zero-thickness layout's: the same steps)."""
-        same = self._twin
-        if same is not None:
-            return same._tables
         n = len(self.pattern.panels)
         cur = [0.0] * n  # (rows of plain floats, one array each at the end)
         starts, ends = [], []
@@ -114,7 +130,7 @@ class FoldSequence:
         return starts[k] + (ends[k] - starts[k]) * frac
 
     # -- motions ---------------------------------------------------------
-    @cached_property
+    @_shared
     def _panel_tree(self) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]], np.ndarray, np.ndarray,
                                    np.ndarray]:
         """The creased panels (indices); generation by generation from the
@@ -122,9 +138,6 @@ class FoldSequence:
         generation (the root's 0), its parent (the root: itself) and its place
         among the creased panels (the root: 0). A board's pattern folding in
         its zero-thickness layout's steps shares that layout's (the same tree)."""
-        twin = self._twin
-        if twin is not None:
-            return twin._panel_tree
         panels = self.pattern.panels
         n = len(panels)
         hinged = np.array([i for i, p in enumerate(panels) if p.parent is not None], int)
@@ -165,15 +178,13 @@ class FoldSequence:
         the same to the bit.
         """
         ts = np.atleast_1d(np.asarray(ts, float))
-        return self._motions(ts, self.angles_at(ts), frame)
+        ang = self.angles_at(ts)
+        return self._motions(ts, ang, frame, self._reuse(ts) if len(self._tree[0]) else None)
 
-    def _motions(self, ts: np.ndarray, ang: np.ndarray, frame: str = "box") -> np.ndarray:
-        """:meth:`motions_at` of times ``ts`` at crease angles ``ang`` (theirs)."""
-        return self._motions_reusing(ts, ang, frame, self._reuse(ts) if len(self._tree[0]) else None)
-
-    def _motions_reusing(self, ts: np.ndarray, ang: np.ndarray, frame: str,
-                         reuse: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
-        """:meth:`_motions`, given :meth:`_reuse` of ``ts`` (None without creased panels)."""
+    def _motions(self, ts: np.ndarray, ang: np.ndarray, frame: str,
+                 reuse: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+        """:meth:`motions_at` of times ``ts`` at crease angles ``ang`` (theirs), given
+        :meth:`_reuse` of ``ts`` (None without creased panels)."""
         k = len(ts)
         panels = self.pattern.panels
         root = self.pattern.root
@@ -225,10 +236,7 @@ class FoldSequence:
             return None
         step = np.minimum(np.floor(ts).astype(int), n - 1)
         if (step[1:] >= step[:-1]).all():  # sorted (as samples go): no sort needed
-            new = np.ones(len(ts), bool)
-            new[1:] = step[1:] != step[:-1]
-            first = np.nonzero(new)[0]
-            of = np.cumsum(new) - 1  # each time's place among the steps met
+            first, of = _sorted_groups(step)
         else:
             _, first, of = np.unique(step, return_index=True, return_inverse=True)
         if len(first) == len(ts):
@@ -254,23 +262,17 @@ class FoldSequence:
         need[first] |= anew
         return need, first[last][of]
 
-    @cached_property
+    @_shared
     def _grid_anew(self) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`_anew` of every step, as the sample grid meets them (shared as
         :attr:`moving_table` is)."""
-        twin = self._twin
-        if twin is not None:
-            return twin._grid_anew
         return self._anew(np.arange(self.n_steps))
 
-    @cached_property
+    @_shared
     def _moves(self) -> np.ndarray:
         """Per step boundary (rows, 0 .. n_steps) and panel: the steps before it
         in which the panel moves (a running count of :attr:`moving_table`;
         shared as that is)."""
-        twin = self._twin
-        if twin is not None:
-            return twin._moves
         table = self.moving_table
         out = np.zeros((len(table) + 1, table.shape[1]), int)
         np.cumsum(table, axis=0, out=out[1:])
@@ -286,7 +288,7 @@ class FoldSequence:
             else:  # the grid's steps known: :meth:`_reuse` and :meth:`_angles` as they find them
                 ts, step, first, of = _grid(self.n_steps, per_step)
                 reuse = self._need(step, first, of, *self._grid_anew) if len(self._tree[0]) else None
-                cache[per_step] = (ts.copy(), self._motions_reusing(ts, self._angles(ts, step), "box", reuse))
+                cache[per_step] = (ts.copy(), self._motions(ts, self._angles(ts, step), "box", reuse))
         return cache[per_step]
 
     def _sample_times(self, per_step: int) -> np.ndarray:
@@ -316,14 +318,11 @@ class FoldSequence:
             raise CartonistError(f"step must be an index in [0, {self.n_steps}), got {step!r}")
         return set(np.nonzero(self.moving_table[step])[0].tolist())
 
-    @cached_property
+    @_shared
     def moving_table(self) -> np.ndarray:
         """Per step (rows) and panel (columns): does the panel's pose change in
         that step (see :meth:`moving`)? Read-only (a board's pattern shares its
         zero-thickness layout's: the same steps and panel tree)."""
-        same = self._twin
-        if same is not None:
-            return same.moving_table
         panels = self.pattern.panels
         out = np.zeros((self.n_steps, len(panels)), bool)
         for k, st in enumerate(self.steps):
@@ -377,14 +376,19 @@ def _grid(n: int, per_step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
     frac = np.arange(0, per_step + 2) / (per_step + 1)
     ts = (np.arange(n)[:, None] + frac[None]).ravel()
     step = np.minimum(np.floor(ts).astype(int), n - 1)
-    new = np.ones(len(ts), bool)
-    new[1:] = step[1:] != step[:-1]
-    first = np.nonzero(new)[0]
-    of = np.cumsum(new) - 1
+    first, of = _sorted_groups(step)
     assert (step[1:] >= step[:-1]).all() and len(first) == n and (of == step).all()
     for a in (ts, step, first, of):
         a.setflags(write=False)
     return ts, step, first, of
+
+
+def _sorted_groups(step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For steps ``step`` in ascending order: the first place of each step met,
+    and each place's step as its place among them."""
+    new = np.ones(len(step), bool)
+    new[1:] = step[1:] != step[:-1]
+    return np.nonzero(new)[0], np.cumsum(new) - 1
 
 
 def folding_sequence(pattern: Pattern) -> FoldSequence:

@@ -168,8 +168,7 @@ class Planner:
         for role, label, kind in _flap_roles(mechanism_classes()):
             if role in present:
                 ids = [i for i in self.on(host, role) if self.rides_in(i) == before and not self._folds_itself(i)]
-                if ids:
-                    self.fold_to_angle(f"{label} on {self.panels[host].name} ({when})", kind, ids)
+                self.fold_to_angle(f"{label} on {self.panels[host].name} ({when})", kind, ids)  # (none: no step)
 
     def _folds_itself(self, i: int) -> bool:
         mech = self.mechanism_of(i)

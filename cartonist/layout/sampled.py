@@ -3,7 +3,7 @@
 The collision check (:mod:`.collide`) looks at every pair of panels at every
 sample of the folding, but only the few pairs whose bounding boxes meet need
 their points: :class:`SampledOutlines` places a panel's outline at a sample
-only when asked, and :meth:`SampledOutlines.boxes_meet` first bounds each
+only where it may be needed, and :meth:`SampledOutlines.boxes_meet` first bounds each
 outline, all step long, by its flat bounding rectangle placed at the step's
 samples (a rigid motion takes the rectangle to one holding the placed
 outline), so only the pairs those bounds cannot tell apart are placed and
@@ -40,21 +40,26 @@ def placed_outline(mot: np.ndarray, poly: np.ndarray, z: float) -> np.ndarray:
 
 
 class SampledOutlines:
-    """Padded outlines ``local`` (P, W, 4: homogeneous flat points, each
-    panel's at one height) under the motions ``mot`` (T, P, 4, 4) of a folding
-    sequence sampled ``per`` times a step (T = steps x per), placed on demand.
+    """The flat outlines of the panels (``flat``: their points, one outline
+    after another, ``starts`` and ``sizes`` of each; panel ``i``'s at local
+    height ``z[i]``) under the motions ``mot`` (T, P, 4, 4) of a folding
+    sequence sampled ``per`` times a step (T = steps x per), placed where
+    :meth:`boxes_meet` needs them.
 
-    :meth:`world` gives the placed points of the samples and panels asked
-    for by :meth:`ensure` (kept one row each, in :attr:`points`). ``extremes``:
-    the flat outlines' lower and upper corners (P, 2 each), when known.
+    :meth:`world` gives the placed outlines (kept one row each, in
+    :attr:`points`), each padded to the longest one's size with repeats of
+    its last point (repeats change no extremes).
     """
 
-    def __init__(self, mot: np.ndarray, local: np.ndarray, per: int, slack: float,
-                 extremes: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    def __init__(self, mot: np.ndarray, flat: np.ndarray, starts: np.ndarray, sizes: np.ndarray, z: np.ndarray,
+                 per: int, slack: float) -> None:
         self.mot = mot
-        self.local = local
         self.per = per
-        t, p, w = mot.shape[0], local.shape[0], local.shape[1]
+        t, p, w = mot.shape[0], len(starts), int(sizes.max())
+        local = np.empty((p, w, 3))  # the padded flat points and their heights
+        local[:, :, :2] = flat[starts[:, None] + np.minimum(np.arange(w)[None, :], sizes[:, None] - 1)]
+        local[:, :, 2] = z[:, None]
+        self.local = local
         self.points = np.zeros((0, w, 3))  # the placed outlines, in the order placed
         self.slot = np.full((t, p), -1)  # where each sample's panel is among them (-1: not placed)
         self.lo = np.zeros((t, p, 3))  # the placed outlines' extremes, where placed
@@ -62,39 +67,32 @@ class SampledOutlines:
         # each step's bounds of the placed flat bounding rectangles: a rectangle of
         # centre c and half sizes h goes to centre m c and half sizes |m_x| h_x + |m_y| h_y
         # (``slack``, far above any rounding, makes them bounds for certain)
-        if extremes is None:
-            lx, ly = local[:, :, 0], local[:, :, 1]
-            x0, y0, x1, y1 = lx.min(axis=1), ly.min(axis=1), lx.max(axis=1), ly.max(axis=1)
-        else:
-            (x0, y0), (x1, y1) = extremes[0].T, extremes[1].T
+        (x0, y0), (x1, y1) = np.minimum.reduceat(flat, starts).T, np.maximum.reduceat(flat, starts).T
         steps = t // per
         # (4, 3, per, steps, P): long rows, and the step's samples an outer axis (quick extremes)
         m = np.ascontiguousarray(mot[:, :, :3, :].reshape(steps, per, p, 3, 4).transpose(4, 3, 1, 0, 2))
-        centre = m[0] * ((x0 + x1) / 2) + m[1] * ((y0 + y1) / 2) + m[2] * local[:, 0, 2] + m[3]
+        centre = m[0] * ((x0 + x1) / 2) + m[1] * ((y0 + y1) / 2) + m[2] * z + m[3]
         half = np.abs(m[0]) * ((x1 - x0) / 2) + np.abs(m[1]) * ((y1 - y0) / 2) + slack
         self.step_lo = (centre - half).min(axis=1)  # (3, steps, P)
         self.step_hi = (centre + half).max(axis=1)
 
-    def ensure(self, ts: np.ndarray, ps: np.ndarray) -> None:
-        """Place the outlines of panels ``ps`` at samples ``ts`` (pairwise), if not yet."""
+    def _place_at(self, ts: np.ndarray, ps: np.ndarray) -> None:
+        """Place the outlines of panels ``ps`` at samples ``ts`` (pairwise; once,
+        by :meth:`boxes_meet`)."""
         panels = self.slot.shape[1]
-        want = np.zeros(self.slot.size, bool)  # the samples and panels asked for, not yet placed
+        want = np.zeros(self.slot.size, bool)  # the samples and panels asked for
         want[ts * panels + ps] = True
-        want &= self.slot.ravel() < 0
-        key = np.flatnonzero(want)
-        if not len(key):
-            return
-        t, p = np.divmod(key, panels)
+        t, p = np.divmod(np.flatnonzero(want), panels)
         pts = self.local[p]
         placed = _place(self.mot[t, p, :3, :], pts[:, :, 0], pts[:, :, 1], pts[:, :, 2])  # (M, 3, W)
-        self.slot[t, p] = np.arange(len(self.points), len(self.points) + len(key))
-        self.points = np.concatenate((self.points, placed.transpose(0, 2, 1)))
+        self.slot[t, p] = np.arange(len(t))
+        self.points = np.ascontiguousarray(placed.transpose(0, 2, 1))
         self.lo[t, p] = placed.min(axis=2)
         self.hi[t, p] = placed.max(axis=2)
 
     def world(self, ts, ps) -> np.ndarray:
         """The placed outlines (..., W, 3) of panels ``ps`` at samples ``ts``
-        (indices or arrays of them, pairwise; placed by :meth:`ensure`)."""
+        (indices or arrays of them, pairwise; placed by :meth:`boxes_meet`)."""
         return self.points[self.slot[ts, ps]]
 
     def steps_near(self, active: np.ndarray, a: np.ndarray, b: np.ndarray, margin: float) -> np.ndarray:
@@ -106,8 +104,7 @@ class SampledOutlines:
         return ok[0] & ok[1] & ok[2] & active
 
     def boxes_meet(self, active: np.ndarray, a: np.ndarray, b: np.ndarray, margin: float,
-                   spans: tuple[int, ...] = (0,), near: np.ndarray | None = None) \
-            -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+                   spans: tuple[int, ...] = (0,)) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
         """Where the bounding boxes of the outlines of panels ``a[q]`` and ``b[q]``
         meet, pair ``q`` being active in the step (``active``: steps x pairs).
 
@@ -115,18 +112,16 @@ class SampledOutlines:
         all (:meth:`steps_near`: elsewhere they lie apart for certain, all step
         long) and, per span ``s`` of ``spans``, (S, per - s): do the boxes of the
         two outlines, each over samples ``j .. j + s`` of step ``ks[i]``, overlap
-        by more than ``-margin`` along every axis? ``near`` is
-        :meth:`steps_near` of the same, when already known."""
+        by more than ``-margin`` along every axis? Every sample of those steps
+        and pairs is placed, for :meth:`world` (called once: it places them once)."""
         per = self.per
-        if near is None:
-            near = self.steps_near(active, a, b, margin)
-        ks, qs = np.nonzero(near)
+        ks, qs = np.nonzero(self.steps_near(active, a, b, margin))
         if not len(ks):
             return ks, qs, tuple(np.zeros((0, per - s), bool) for s in spans)
         t = (ks[:, None] * per + np.arange(per)[None]).ravel()  # every sample of those steps
         q = np.repeat(qs, per)
         pa, pb = a[q], b[q]
-        self.ensure(np.concatenate((t, t)), np.concatenate((pa, pb)))  # all at once
+        self._place_at(np.concatenate((t, t)), np.concatenate((pa, pb)))  # all at once
         shape = (len(ks), per, 3)
         lo_a, hi_a = self.lo[t, pa].reshape(shape), self.hi[t, pa].reshape(shape)
         lo_b, hi_b = self.lo[t, pb].reshape(shape), self.hi[t, pb].reshape(shape)

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from cartonist.layout.offset import clipped_points, point_distance
 from cartonist.mechanisms.base import Zone
 
 if TYPE_CHECKING:  # pragma: no cover - types only
@@ -27,36 +28,27 @@ __all__ = ["PanelZone", "clip", "pattern_zones", "panel_keys"]
 
 
 def clip(poly: np.ndarray, a: np.ndarray, b: float) -> np.ndarray:
-    """The part of polygon ``poly`` (n, 2) where ``a . q + b >= 0`` (Sutherland-Hodgman;
-    an empty (0, 2) array when nothing is left).
+    """The part of polygon ``poly`` (n, 2) where ``a . q + b >= 0``, without
+    repeated points or spikes (an empty (0, 2) array when nothing is left).
 
-    Worked in plain floats, term for term as numpy's elementwise arithmetic and
-    its sums (:func:`_sum`) give them; only ``poly @ a`` is numpy's."""
+    Sutherland-Hodgman, as :func:`cartonist.layout.offset.clipped_points` keeps
+    ``-a . q - b <= 0`` (the same values negated, to the bit), a vertex within
+    ``1e-9`` of the polygon's size of the line being on it. Worked in plain
+    floats, term for term as numpy's elementwise arithmetic and its sums
+    (:func:`_sum`) give them; only ``poly @ a`` is numpy's."""
     if len(poly) == 0:
         return poly
     poly = np.asarray(poly, float)
-    pts = poly.tolist()
     xs, ys = poly[:, 0].tolist(), poly[:, 1].tolist()
     scale = max(1.0, max(map(abs, xs)), max(map(abs, ys)))
     tol = 1e-9 * scale
-    fs = [0.0 if abs(v) <= tol else v for v in (poly @ a + b).tolist()]  # a vertex on the line is on it
-    out = []
-    n = len(pts)
-    for k in range(n):
-        p, q = pts[k], pts[k + 1 - n]
-        fp, fq = fs[k], fs[k + 1 - n]
-        if fp >= 0:
-            out.append(p)
-        if fp * fq < 0:
-            w = fp / (fp - fq)
-            out.append([p[0] + (q[0] - p[0]) * w, p[1] + (q[1] - p[1]) * w])
-    res = []  # no repeated points (each compared with the one before it: its length is np.linalg.norm's)
-    (ox, oy) = out[-1] if out else (0.0, 0.0)
+    out = clipped_points(poly, poly.tolist(), -a, -b, tol)
+    res = []  # no repeated points (each compared with the one before it)
+    before = out[-1] if out else None
     for p in out:
-        dx, dy = p[0] - ox, p[1] - oy
-        if math.sqrt(dx * dx + dy * dy) > tol:
+        if point_distance(p, before) > tol:
             res.append(p)
-        ox, oy = p
+        before = p
     res = _drop_collinear(res, tol, scale)  # an edge on the line may double back: no spikes
     if len(res) < 3:
         return np.zeros((0, 2))
@@ -90,7 +82,7 @@ def _sum(v: list[float]) -> float:
     return res
 
 
-def _drop_collinear(pts: list[list[float]], tol: float, reach: float = math.inf) -> list[list[float]]:
+def _drop_collinear(pts: list, tol: float, reach: float) -> list:
     """The polygon without vertices on the line through their neighbours (which
     also removes an edge that doubles back along itself), the first such
     vertex after another.
@@ -105,7 +97,7 @@ def _drop_collinear(pts: list[list[float]], tol: float, reach: float = math.inf)
     ``reach`` bounds the points' coordinates (``|x|, |y| <= reach``, all but
     rounding): an edge's sum is then at most ``4 reach``, so a cross product
     above ``16 tol reach`` fails the first test for certain, and its vertex is
-    let be at once."""
+    let be at once (the same answer, sooner)."""
     left = list(pts)
     skip = 16 * tol * reach
     k = 0
