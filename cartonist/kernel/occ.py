@@ -16,7 +16,7 @@ from OCP.GProp import GProp_GProps
 from OCP.TopoDS import TopoDS_Shape
 from OCP.TopTools import TopTools_ListOfShape
 
-from cartonist.model.outline import arc_midpoint
+from cartonist.model.outline import arc_midpoint, path_bounds
 
 
 def face_from_outline(points: np.ndarray, bulges) -> TopoDS_Shape:
@@ -89,17 +89,22 @@ def overlapping_pairs(outlines, candidates, min_area: float) -> list[tuple[int, 
     faces: dict[int, TopoDS_Shape] = {}
     polys: dict[int, object] = {}
     boxes: dict[int, list[float]] = {}
+    shapes: dict[int, tuple[np.ndarray, bool]] = {}  # per panel: its points as floats, and whether it has arcs
     out = []
     for i, j in candidates:
         for k in (i, j):
             if k not in boxes:
-                boxes[k] = _outline_box(np.asarray(outlines[k][0], float), outlines[k][1])
+                pts, bulges = np.asarray(outlines[k][0], float), outlines[k][1]
+                arcs = any(bulges)
+                shapes[k] = (pts, arcs)
+                boxes[k] = _outline_box(pts, bulges, arcs)
         bi, bj = boxes[i], boxes[j]
         if bi[0] > bj[2] or bj[0] > bi[2] or bi[1] > bj[3] or bj[1] > bi[3]:
             continue
-        for k in (i, j):  # a polygon only for a panel whose box meets another's
+        for k in (i, j):  # a polygon only for a straight panel whose box meets another's
             if k not in polys:
-                polys[k] = _polygon(np.asarray(outlines[k][0], float), outlines[k][1])
+                pts, arcs = shapes[k]
+                polys[k] = None if arcs else _polygon(pts)
         pi, pj = polys[i], polys[j]
         if pi is not None and pj is not None:
             a = float(pi.intersection(pj).area)  # type: ignore[attr-defined]
@@ -113,28 +118,16 @@ def overlapping_pairs(outlines, candidates, min_area: float) -> list[tuple[int, 
     return out
 
 
-def _outline_box(pts: np.ndarray, bulges) -> list[float]:
-    """``[xmin, ymin, xmax, ymax]`` of an outline's corners, grown to hold its arcs:
-    an arc of bulge ``b`` on a chord ``c`` long lies within ``|b| c / 2`` of the
-    chord's box when it spans at most a half circle (``|b| <= 1``), and within its
-    diameter, ``c (1 + b^2) / (2 |b|)``, beyond."""
-    box = np.concatenate([pts.min(axis=0), pts.max(axis=0)]).tolist()
-    if not any(bulges):
-        return box
-    n = len(pts)
-    grow = 0.0
-    for k, b in enumerate(bulges):
-        b = abs(float(b))
-        if b:
-            c = float(np.hypot(*(pts[(k + 1) % n] - pts[k])))
-            grow = max(grow, b * c / 2 if b <= 1 else c * (1 + b * b) / (2 * b))
-    return [box[0] - grow, box[1] - grow, box[2] + grow, box[3] + grow]
+def _outline_box(pts: np.ndarray, bulges, arcs: bool) -> list[float]:
+    """``[xmin, ymin, xmax, ymax]`` of an outline: its corners' box, or when it
+    has ``arcs``, its exact box (:func:`~cartonist.model.outline.path_bounds`)."""
+    if arcs:
+        return list(path_bounds(pts.tolist(), bulges, True))
+    return np.concatenate([pts.min(axis=0), pts.max(axis=0)]).tolist()
 
 
-def _polygon(points: np.ndarray, bulges):
-    """A valid shapely polygon of a straight outline, or None (arcs, or invalid)."""
-    if any(bulges):
-        return None
+def _polygon(points: np.ndarray):
+    """A valid shapely polygon of a straight outline, or None (invalid)."""
     from shapely.geometry import Polygon
 
     poly = Polygon(points)

@@ -37,12 +37,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from cartonist.model.outline import arc_of, outline_area
 from cartonist.model.transforms import apply
 
 if TYPE_CHECKING:  # pragma: no cover - types only
     from cartonist.layout.pattern import Pattern
 
-__all__ = ["FaceOverlaps", "flat_vertices", "flat_points", "clip_area"]
+__all__ = ["FaceOverlaps", "face_outline", "flat_vertices", "flat_points"]
 
 #: outline points of each arc, as :func:`stack_depths` samples them
 PER_ARC = 8
@@ -56,7 +57,8 @@ def flat_vertices(pattern: "Pattern") -> tuple[tuple[float, float], ...]:
 def flat_points(pattern: "Pattern", i: int, per_arc: int = PER_ARC) -> list[tuple[float, float]]:
     """Panel ``i``'s flat outline with arcs sampled, in plain floats: the points
     of ``pattern.panel_outline(i, per_arc)`` to within rounding (the arc
-    points come from the same formulas, in ``math`` rather than numpy)."""
+    points come from the same formulas, :func:`~cartonist.model.outline.arc_of`
+    in ``math`` rather than numpy)."""
     p = pattern.panels[i]
     verts = flat_vertices(pattern)
     corners = [verts[v] for v in p.vertices]
@@ -65,22 +67,26 @@ def flat_points(pattern: "Pattern", i: int, per_arc: int = PER_ARC) -> list[tupl
     out: list[tuple[float, float]] = []
     n = len(corners)
     for k in range(n):
-        ax, ay = corners[k]
-        out.append((ax, ay))
+        out.append(corners[k])
         bulge = float(p.bulges[k])
         if bulge == 0.0:
             continue
-        bx, by = corners[(k + 1) % n]
-        theta = 4.0 * math.atan(bulge)
-        cx, cy = bx - ax, by - ay
-        c = math.hypot(cx, cy)
-        r = c / (2 * math.sin(abs(theta) / 2))
-        h = r * math.cos(theta / 2) * math.copysign(1.0, theta)
-        ox, oy = (ax + bx) / 2 - cy / c * h, (ay + by) / 2 + cx / c * h
-        a0 = math.atan2(ay - oy, ax - ox)
+        ox, oy, r, a0, theta = arc_of(corners[k], corners[(k + 1) % n], bulge)
         out.extend((ox + r * math.cos(a0 + theta * j / per_arc), oy + r * math.sin(a0 + theta * j / per_arc))
                    for j in range(1, per_arc))
     return out
+
+
+def face_outline(motion: np.ndarray, flat: np.ndarray,
+                 frame: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Flat points ``flat`` moved by ``motion`` into a face's ``frame`` (its origin
+    and axes u, w: :meth:`cartonist.model.solid.Solid.frame`), counter-clockwise
+    and with no bulges: an outline for :func:`~cartonist.kernel.occ.overlapping_pairs`."""
+    origin, u, w, _ = frame
+    pts = apply(motion, flat) - origin
+    xy = np.column_stack([pts @ u, pts @ w])
+    zero = np.zeros(len(xy))
+    return (xy if outline_area(xy, zero) >= 0 else xy[::-1], zero)
 
 
 def _signed_area(pts: list[tuple[float, float]]) -> float:
@@ -90,6 +96,13 @@ def _signed_area(pts: list[tuple[float, float]]) -> float:
         s += px * y - x * py
         px, py = x, y
     return 0.5 * s
+
+
+def _slack(err: float, lu: float, lv: float) -> float:
+    """How far moving each corner by ``err`` (per coordinate) can change the
+    cross product of two edges ``u``, ``v`` (``lu``, ``lv`` their 1-norms):
+    it moves them by ``2 err`` per coordinate; then rounding."""
+    return 2.0 * (2.0 * err * (lu + lv) + 8.0 * err * err + 1e-15 * lu * lv)
 
 
 def _convex(pts: list[tuple[float, float]], err: float) -> float | None:
@@ -107,8 +120,7 @@ def _convex(pts: list[tuple[float, float]], err: float) -> float | None:
         ux, uy, vx, vy = bx - ax, by - ay, cx - bx, cy - by
         cross = ux * vy - uy * vx
         lu, lv = abs(ux) + abs(uy), abs(vx) + abs(vy)
-        # moving each corner by err moves u, v by 2 err per coordinate; then rounding
-        slack = 2.0 * (2.0 * err * (lu + lv) + 8.0 * err * err + 1e-15 * lu * lv)
+        slack = _slack(err, lu, lv)
         if cross > slack:
             total += math.atan2(cross, ux * vx + uy * vy)  # a turn in (0, pi)
         elif cross < -slack or ux * vx + uy * vy <= slack or lu * lv == 0.0:
@@ -149,7 +161,7 @@ def _fan(pts: list[tuple[float, float]], err: float) -> list[list[tuple[float, f
             ux, uy, vx, vy = ax - ox, ay - oy, bx - ox, by - oy
             cross = ux * vy - uy * vx
             lu, lv = abs(ux) + abs(uy), abs(vx) + abs(vy)
-            if cross <= 2.0 * (2.0 * err * (lu + lv) + 8.0 * err * err + 1e-15 * lu * lv):
+            if cross <= _slack(err, lu, lv):
                 break
             total += math.atan2(cross, ux * vx + uy * vy)
             fan.append([(ox, oy), (ax, ay), (bx, by)])
@@ -159,7 +171,7 @@ def _fan(pts: list[tuple[float, float]], err: float) -> list[list[tuple[float, f
     return None
 
 
-def clip_area(subject: list[tuple[float, float]], clipper: list[tuple[float, float]]) -> float:
+def _clip_area(subject: list[tuple[float, float]], clipper: list[tuple[float, float]]) -> float:
     """Area of ``subject`` inside the convex counter-clockwise ``clipper``
     (Sutherland-Hodgman; ``subject`` counter-clockwise and simple)."""
     out = subject
@@ -189,7 +201,6 @@ class FaceOverlaps:
 
     def __init__(self, pattern: "Pattern", face: str, min_area: float):
         self.pattern = pattern
-        self.face = face
         self.min_area = min_area
         self.frame = pattern.solid.frame(face)
         self._frame = [np.asarray(a).tolist() for a in self.frame[:3]]
@@ -256,7 +267,7 @@ class FaceOverlaps:
         band = 1e-8 * size * (li + lj) + 1e-12 * size * size + 4.0 * (ei + ej) * (li + lj)
         di, dj = self._convex(i), self._convex(j)
         if di is not None and dj is not None:
-            area = clip_area(pj, pi)
+            area = _clip_area(pj, pi)
             band += di
         else:  # both simple (star-shaped): one's fan triangles clip the other, area by area
             fi = self._fan(i) if dj is not None or self._fan(j) is not None else None
@@ -264,7 +275,7 @@ class FaceOverlaps:
                 return None
             area, band = 0.0, band + 1e-12 * size * size * len(fi)
             for tri in fi:
-                area += clip_area(pj, tri)
+                area += _clip_area(pj, tri)
                 if area >= 2.0 * self.min_area + band:
                     return True
         if area >= 2.0 * self.min_area + band:
@@ -276,13 +287,7 @@ class FaceOverlaps:
     def outline(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """Panel ``i``'s outline in the face frame as the kernel gets it (numpy,
         counter-clockwise, no bulges): what :func:`stack_depths` always used."""
-        from cartonist.model.outline import outline_area
-
-        origin, u, w, _ = self.frame
-        pts = apply(self.pattern.motions[i], self.pattern.panel_outline(i, PER_ARC)) - origin
-        xy = np.column_stack([pts @ u, pts @ w])
-        zero = np.zeros(len(xy))
-        return (xy if outline_area(xy, zero) >= 0 else xy[::-1], zero)
+        return face_outline(self.pattern.motions[i], self.pattern.panel_outline(i, PER_ARC), self.frame)
 
     def decide(self, pairs: list[tuple[int, int]]) -> set[tuple[int, int]]:
         """The pairs among ``pairs`` that overlap by more than ``min_area``."""

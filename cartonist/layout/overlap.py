@@ -6,6 +6,7 @@ import math
 
 from cartonist.layout.faceclip import flat_vertices
 from cartonist.layout.pattern import Pattern
+from cartonist.model.outline import arc_of
 
 
 def candidate_pairs(pattern: Pattern) -> list[tuple[int, int]]:
@@ -72,18 +73,12 @@ def _with_arcs(box, pts, bulges) -> tuple[float, float, float, float]:
     for k, bulge in enumerate(bulges):
         if not bulge:
             continue
-        (ax, ay), (bx, by) = pts[k], pts[(k + 1) % n]
-        theta = 4.0 * math.atan(bulge)
-        cx, cy = bx - ax, by - ay
-        c = math.hypot(cx, cy)
-        if c == 0.0:
+        a, b = pts[k], pts[(k + 1) % n]
+        if a == b:  # no chord to bulge
             continue
-        r = c / (2 * math.sin(abs(theta) / 2))
-        h = r * math.cos(theta / 2) * math.copysign(1.0, theta)
-        ox, oy = (ax + bx) / 2 - cy / c * h, (ay + by) / 2 + cx / c * h
-        a0 = math.atan2(ay - oy, ax - ox)
+        ox, oy, r, a0, theta = arc_of(a, b, bulge)
         pad = 1e-9 * (abs(ox) + abs(oy) + r + 1.0)
-        ends = [(ax, ay), (bx, by)]
+        ends = [a, b]
         for q in range(4):  # the circle's extreme points that the arc sweeps (or nearly)
             turn = (q * math.pi / 2 - a0) * math.copysign(1.0, theta) % (2 * math.pi)
             if turn <= abs(theta) + 1e-6 or turn >= 2 * math.pi - 1e-6:

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cartonist.layout.faceclip import FaceOverlaps, flat_points
+from cartonist.layout.faceclip import FaceOverlaps, face_outline, flat_points
 from cartonist.model.transforms import apply
 
 if TYPE_CHECKING:  # pragma: no cover - types only
@@ -62,21 +62,17 @@ def layers(seq: "FoldSequence") -> tuple[int, ...]:
             outward = pat.solid.normal(pat.panels[i].face)
             # only the sign counts, and whether it is within tol of 0: first a quick float estimate,
             # at the centre of the sampled outline as floats give it (within err of numpy's)
-            rows = (np.asarray(before)[:3].tolist(), np.asarray(m1)[:3].tolist(), outward.tolist())
             flat = flat_points(pat, i, 4)
             cx, cy = sum(q[0] for q in flat) / len(flat), sum(q[1] for q in flat) / len(flat)
             err = 1e-12 * (1.0 + max(abs(q[0]) + abs(q[1]) for q in flat))
-            quick, bound = _quick_side_rows(*rows, cx, cy)
+            quick, bound = _quick_side_rows(np.asarray(before)[:3].tolist(), np.asarray(m1)[:3].tolist(),
+                                            outward.tolist(), cx, cy)
             # numpy's centre moves the estimate by at most 7 err (rigid motions, unit normal), and the
             # rounding of either estimate is below 1e-4 bound (bound is 1e-9 of the terms' size)
             if abs(quick) > pat.tol + bound + 20.0 * err + 0.01 * bound:
                 side[i] = quick
                 continue
-            c = pat.panel_outline(i, 4).mean(axis=0)
-            quick, bound = _quick_side(before, m1, c, outward)
-            if abs(quick) > pat.tol + bound:
-                side[i] = quick
-                continue
+            c = pat.panel_outline(i, 4).mean(axis=0)  # too close to call in floats: numpy decides
             side[i] = float((apply(before, c[None]) - apply(m1, c[None]))[0] @ outward)
             if abs(side[i]) <= pat.tol:  # slid in within the plane: free to stack where it works
                 side[i] = 1.0 if pat.panels[i].side == "outside" else -1.0
@@ -97,16 +93,11 @@ def layers(seq: "FoldSequence") -> tuple[int, ...]:
     return tuple(layer)
 
 
-def _quick_side(before: np.ndarray, after: np.ndarray, c: np.ndarray, outward: np.ndarray) -> tuple[float, float]:
-    """How far flat point ``c`` moves along ``outward`` from motion ``before`` to
-    ``after``, in plain floats, and a bound (far above) on how far that lies from
-    the exact numpy value (whose sign :func:`layers` uses)."""
-    cx, cy = c.tolist()
-    return _quick_side_rows(np.asarray(before)[:3].tolist(), np.asarray(after)[:3].tolist(), outward.tolist(), cx, cy)
-
-
 def _quick_side_rows(mb: list, ma: list, n: list, cx: float, cy: float) -> tuple[float, float]:
-    """:func:`_quick_side` of the motions' first three rows and the normal as lists."""
+    """How far flat point ``(cx, cy)`` moves along unit normal ``n`` from motion
+    ``mb`` to ``ma`` (their first three rows and the normal as lists), in plain
+    floats, and a bound (far above) on how far that lies from the exact numpy
+    value (whose sign :func:`layers` uses)."""
     d = sum(((mb[r][0] * cx + mb[r][1] * cy + mb[r][3]) - (ma[r][0] * cx + ma[r][1] * cy + ma[r][3])) * n[r]
             for r in range(3))
     size = abs(cx) + abs(cy) + max(abs(mb[r][3]) + abs(ma[r][3]) for r in range(3)) + 1.0
@@ -184,7 +175,6 @@ def piece_depths(seq: "FoldSequence") -> tuple[Piece, ...]:
 def _piece_depths(seq: "FoldSequence") -> tuple[Piece, ...]:
     from cartonist.kernel.occ import overlapping_pairs
     from cartonist.layout.zones import panel_keys, pattern_zones
-    from cartonist.model.outline import outline_area
 
     pat = seq.pattern
     layers = seq.layers
@@ -211,13 +201,10 @@ def _piece_depths(seq: "FoldSequence") -> tuple[Piece, ...]:
     for face, members in by_face.items():
         if not pat.solid.has(face):
             continue
-        origin, u, w, _ = pat.solid.frame(face)
+        frame = pat.solid.frame(face)
         for k in members:
             i, _, poly, _ = raw[k]
-            pts = apply(pat.motions[i], poly) - origin
-            xy = np.column_stack([pts @ u, pts @ w])
-            zero = np.zeros(len(xy))
-            outlines[k] = (xy if outline_area(xy, zero) >= 0 else xy[::-1], zero)
+            outlines[k] = face_outline(pat.motions[i], poly, frame)
     order = [r[3] for r in raw]
     for k, under in tucked:  # just inside the innermost board it lies under
         i = raw[k][0]
@@ -244,7 +231,6 @@ def over_pairs(seq: "FoldSequence") -> dict[tuple[int, int], float]:
     (mm2) of the pieces of ``i`` lying out from (over, seen from outside)
     overlapping pieces of ``j`` on the same face."""
     from cartonist.kernel.occ import overlapping_pairs
-    from cartonist.model.outline import outline_area
 
     pat = seq.pattern
     pieces = piece_depths(seq)
@@ -253,11 +239,7 @@ def over_pairs(seq: "FoldSequence") -> dict[tuple[int, int], float]:
     for k, pc in enumerate(pieces):
         if not pat.solid.has(pc.face):
             continue
-        origin, u, w, _ = pat.solid.frame(pc.face)
-        pts = apply(pat.motions[pc.panel], pc.outline) - origin
-        xy = np.column_stack([pts @ u, pts @ w])
-        zero = np.zeros(len(xy))
-        outlines[k] = (xy if outline_area(xy, zero) >= 0 else xy[::-1], zero)
+        outlines[k] = face_outline(pat.motions[pc.panel], pc.outline, pat.solid.frame(pc.face))
     cands = [(a, b) for a in outlines for b in outlines if a < b and pieces[a].face == pieces[b].face
              and pieces[a].panel != pieces[b].panel]
     out: dict[tuple[int, int], float] = {}

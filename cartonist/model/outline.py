@@ -4,18 +4,26 @@ An outline is a counter-clockwise list of points and, per edge i -> i+1, a
 *bulge* (the DXF convention: tan of a quarter of the arc's sweep; positive
 bulges bow to the right of the edge direction, i.e. outward for a
 counter-clockwise outline, and 0 is a straight edge). Pure numpy, no kernel.
+
+The arc of a bulged edge (:func:`arc_of`) and the exact box of a bulged path
+(:func:`segment_bounds`, :func:`path_bounds`) live here, below both the
+layout and the press-sheet code (:mod:`cartonist.sheet.arcs` re-exports them).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from cartonist.errors import CartonistError
 
 QUARTER_BULGE = math.tan(math.pi / 8)  # bulge of a 90 degree arc
+
+Point = tuple[float, float]
 
 
 @dataclass(frozen=True)
@@ -84,6 +92,74 @@ def arc_points(a, b, bulge: float, n: int) -> np.ndarray:
     a0 = math.atan2(a[1] - centre[1], a[0] - centre[0])
     ts = a0 + theta * np.arange(1, n) / n
     return centre + r * np.column_stack([np.cos(ts), np.sin(ts)])
+
+
+class ArcGeometry(NamedTuple):
+    """Centre, radius, start angle (radians) and signed sweep (radians) of an arc."""
+
+    centre_x: float
+    centre_y: float
+    radius: float
+    start_angle: float
+    sweep: float
+
+
+def arc_of(start: Point, end: Point, bulge: float) -> ArcGeometry:
+    """The circle arc of the bulged segment ``start -> end`` (``bulge != 0``)."""
+    if bulge == 0.0:
+        raise ValueError("a straight segment has no arc")
+    (start_x, start_y), (end_x, end_y) = start, end
+    sweep = 4.0 * math.atan(bulge)
+    delta_x, delta_y = end_x - start_x, end_y - start_y
+    chord = math.hypot(delta_x, delta_y)
+    if chord == 0.0:
+        raise ValueError("an arc needs two distinct end points")
+    radius = chord / (2.0 * math.sin(abs(sweep) / 2.0))
+    # signed distance from the chord midpoint to the centre, along the left normal
+    offset = radius * math.cos(sweep / 2.0) * math.copysign(1.0, sweep)
+    centre_x = (start_x + end_x) / 2.0 - delta_y / chord * offset
+    centre_y = (start_y + end_y) / 2.0 + delta_x / chord * offset
+    start_angle = math.atan2(start_y - centre_y, start_x - centre_x)
+    return ArcGeometry(centre_x, centre_y, radius, start_angle, sweep)
+
+
+def segments(points: Sequence[Point], closed: bool) -> list[tuple[int, int]]:
+    """Index pairs ``(i, j)`` of the segments of a path."""
+    count = len(points)
+    last = count if closed else count - 1
+    return [(index, (index + 1) % count) for index in range(last)]
+
+
+def segment_bounds(start: Point, end: Point, bulge: float) -> tuple[float, float, float, float]:
+    """Exact ``(min_x, min_y, max_x, max_y)`` of one segment, arcs included."""
+    xs = [start[0], end[0]]
+    ys = [start[1], end[1]]
+    if bulge != 0.0 and start != end:
+        arc = arc_of(start, end, bulge)
+        # the arc passes the axis extremes whose angle lies inside its sweep
+        for quarter in range(-8, 9):
+            angle = quarter * math.pi / 2.0
+            progress = (angle - arc.start_angle) / arc.sweep
+            if 0.0 < progress < 1.0:
+                xs.append(arc.centre_x + arc.radius * math.cos(angle))
+                ys.append(arc.centre_y + arc.radius * math.sin(angle))
+    return min(xs), min(ys), max(xs), max(ys)
+
+
+def path_bounds(
+    points: Sequence[Point], bulges: Sequence[float], closed: bool
+) -> tuple[float, float, float, float]:
+    """Exact bounding box of a bulged path."""
+    boxes = [segment_bounds(points[i], points[j], bulges[i]) for i, j in segments(points, closed)]
+    if not boxes:
+        x, y = points[0]
+        return x, y, x, y
+    return (
+        min(box[0] for box in boxes),
+        min(box[1] for box in boxes),
+        max(box[2] for box in boxes),
+        max(box[3] for box in boxes),
+    )
 
 
 def arc_midpoint(a, b, bulge: float) -> np.ndarray:

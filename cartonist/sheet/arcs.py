@@ -22,46 +22,25 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
+
+# the arc of a bulged segment and exact bounds live with the planar outlines (no shapely there),
+# so that the layout can use them; re-exported here for the press-sheet code
+from cartonist.model.outline import ArcGeometry as ArcGeometry
+from cartonist.model.outline import Point as Point
+from cartonist.model.outline import arc_of as arc_of
+from cartonist.model.outline import path_bounds as path_bounds
+from cartonist.model.outline import segment_bounds as segment_bounds
+from cartonist.model.outline import segments as segments
 
 #: default chordal tolerance (mm) of the polygons given to the solver
 SOLVER_TOLERANCE = 0.05
 #: an arc sampled with this tolerance is never split into steps above 90 degrees
 _MAX_STEP = math.pi / 2
 
-Point = tuple[float, float]
 FloatArray = NDArray[np.float64]
-
-
-class ArcGeometry(NamedTuple):
-    """Centre, radius, start angle (radians) and signed sweep (radians) of an arc."""
-
-    centre_x: float
-    centre_y: float
-    radius: float
-    start_angle: float
-    sweep: float
-
-
-def arc_of(start: Point, end: Point, bulge: float) -> ArcGeometry:
-    """The circle arc of the bulged segment ``start -> end`` (``bulge != 0``)."""
-    if bulge == 0.0:
-        raise ValueError("a straight segment has no arc")
-    sweep = 4.0 * math.atan(bulge)
-    delta_x, delta_y = end[0] - start[0], end[1] - start[1]
-    chord = math.hypot(delta_x, delta_y)
-    if chord == 0.0:
-        raise ValueError("an arc needs two distinct end points")
-    radius = chord / (2.0 * math.sin(abs(sweep) / 2.0))
-    # signed distance from the chord midpoint to the centre, along the left normal
-    offset = radius * math.cos(sweep / 2.0) * math.copysign(1.0, sweep)
-    centre_x = (start[0] + end[0]) / 2.0 - delta_y / chord * offset
-    centre_y = (start[1] + end[1]) / 2.0 + delta_x / chord * offset
-    start_angle = math.atan2(start[1] - centre_y, start[0] - centre_x)
-    return ArcGeometry(centre_x, centre_y, radius, start_angle, sweep)
 
 
 def segment_length(start: Point, end: Point, bulge: float) -> float:
@@ -71,13 +50,6 @@ def segment_length(start: Point, end: Point, bulge: float) -> float:
         return chord
     sweep = 4.0 * math.atan(abs(bulge))
     return chord / (2.0 * math.sin(sweep / 2.0)) * sweep
-
-
-def segments(points: Sequence[Point], closed: bool) -> list[tuple[int, int]]:
-    """Index pairs ``(i, j)`` of the segments of a path."""
-    count = len(points)
-    last = count if closed else count - 1
-    return [(index, (index + 1) % count) for index in range(last)]
 
 
 def path_length(points: Sequence[Point], bulges: Sequence[float], closed: bool) -> float:
@@ -102,38 +74,6 @@ def loop_area(points: Sequence[Point], bulges: Sequence[float]) -> float:
             sweep = abs(arc.sweep)
             area += math.copysign(0.5 * arc.radius**2 * (sweep - math.sin(sweep)), bulge)
     return area
-
-
-def segment_bounds(start: Point, end: Point, bulge: float) -> tuple[float, float, float, float]:
-    """Exact ``(min_x, min_y, max_x, max_y)`` of one segment, arcs included."""
-    xs = [start[0], end[0]]
-    ys = [start[1], end[1]]
-    if bulge != 0.0 and start != end:
-        arc = arc_of(start, end, bulge)
-        # the arc passes the axis extremes whose angle lies inside its sweep
-        for quarter in range(-8, 9):
-            angle = quarter * math.pi / 2.0
-            progress = (angle - arc.start_angle) / arc.sweep
-            if 0.0 < progress < 1.0:
-                xs.append(arc.centre_x + arc.radius * math.cos(angle))
-                ys.append(arc.centre_y + arc.radius * math.sin(angle))
-    return min(xs), min(ys), max(xs), max(ys)
-
-
-def path_bounds(
-    points: Sequence[Point], bulges: Sequence[float], closed: bool
-) -> tuple[float, float, float, float]:
-    """Exact bounding box of a bulged path."""
-    boxes = [segment_bounds(points[i], points[j], bulges[i]) for i, j in segments(points, closed)]
-    if not boxes:
-        x, y = points[0]
-        return x, y, x, y
-    return (
-        min(box[0] for box in boxes),
-        min(box[1] for box in boxes),
-        max(box[2] for box in boxes),
-        max(box[3] for box in boxes),
-    )
 
 
 def _step_count(radius: float, sweep: float, tolerance: float, circumscribed: bool) -> int:
